@@ -1,0 +1,82 @@
+"""``escagent levels``: list and show built-in or user level files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+levels_app = typer.Typer(
+    help="List the built-in levels and show any level (by name or file).", no_args_is_help=True
+)
+
+_OBJECT_NAMES = {
+    "w": "wall",
+    "g": "goal",
+    "c": "crate",
+    "p": "button",
+    "d": "button door",
+    "k": "key",
+    "t": "key door",
+    "f": "false wall",
+}
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(levels_app, name="levels")
+
+
+@levels_app.command("list")
+def list_levels() -> None:
+    """A table of every built-in level: objects (with counts) and intended discoveries."""
+    from collections import Counter
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from escagent.levels import builtin_names, load_level
+
+    table = Table(title="EscGridEnv built-in levels")
+    table.add_column("name", style="bold")
+    table.add_column("objects")
+    table.add_column("intended discoveries")
+    table.add_column("goal")
+    for name in builtin_names():
+        level = load_level(name)
+        counts = Counter(ch for row in level.grid for ch in row if ch != ".")
+        objects = ", ".join(f"{counts[ch]} {_OBJECT_NAMES[ch]}" for ch in "fwcpdktg" if counts[ch])
+        goal = "random (x=19, y 6..15)" if level.random_goal else str(level.cells("g")[0])
+        table.add_row(name, objects, ", ".join(d.value for d in level.discoveries), goal)
+    Console().print(table)
+
+
+@levels_app.command("show")
+def show_level(
+    name: str = typer.Argument(..., help="A built-in level name (lvl_5) or a .level file path."),
+    png: Path | None = typer.Option(None, "--png", help="Also save a picture of the start state."),
+    source: bool = typer.Option(False, "--source", help="Print the level file itself."),
+    seed: int = typer.Option(0, help="Reset seed (draws the goal of *_rand levels)."),
+) -> None:
+    """Print a level's metadata and its start state as ASCII (agent drawn as > v < ^)."""
+    from escagent.env import make
+    from escagent.levels import LevelError, load_level
+
+    try:
+        level = load_level(name)
+    except LevelError as err:
+        typer.echo(str(err), err=True)
+        raise typer.Exit(2) from None
+    if source:
+        typer.echo(level.to_text(), nl=False)
+        return
+    env = make(level)
+    env.reset(seed=seed)
+    typer.echo(f"{level.name}: {level.description}")
+    typer.echo(
+        f"start {level.start} facing {('right', 'down', 'left', 'up')[level.direction]}, "
+        f"max_steps {level.max_steps}, discoveries: "
+        + (", ".join(d.value for d in level.discoveries) or "none")
+    )
+    typer.echo(env.ascii())
+    if png is not None:
+        typer.echo(f"saved {env.save_png(png)}")

@@ -1,0 +1,261 @@
+"""Types that cross a module boundary, in one place.
+
+The environment emits :class:`Event` objects from every ``step``; the reporter, the metrics and the
+discovery verifier read them, and nothing re-derives them from strings or grid diffs. Events are small
+frozen dataclasses (cheap enough for the environment's hot path) with a ``kind`` tag and a
+``to_dict`` for JSON records.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, Field
+
+Pos = tuple[int, int]
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Base class of everything the environment reports about one step."""
+
+    kind: ClassVar[str] = "event"
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"kind": self.kind}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class Turned(Event):
+    """The agent turned in place (directions: 0 right, 1 down, 2 left, 3 up)."""
+
+    kind: ClassVar[str] = "turned"
+    from_dir: int
+    to_dir: int
+
+
+@dataclass(frozen=True, slots=True)
+class Moved(Event):
+    """The agent moved one cell; ``entered`` is what it now stands on (None: empty floor)."""
+
+    kind: ClassVar[str] = "moved"
+    from_pos: Pos
+    to_pos: Pos
+    entered_colour: str | None
+    entered_object: str | None
+
+
+@dataclass(frozen=True, slots=True)
+class Blocked(Event):
+    """Moving forward did nothing. ``at`` is the cell that stopped the agent (``object`` "edge"
+    when it lies outside the grid); for a crate that would not move, ``beyond`` names what was
+    behind it."""
+
+    kind: ClassVar[str] = "blocked"
+    agent_pos: Pos
+    at: Pos
+    colour: str | None
+    object: str
+    beyond_colour: str | None = None
+    beyond_object: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class CratePushed(Event):
+    """A crate moved from ``from_pos`` to ``to_pos``. ``covered`` is what it now hides,
+    ``uncovered`` what reappeared where it stood (None: empty floor)."""
+
+    kind: ClassVar[str] = "crate_pushed"
+    from_pos: Pos
+    to_pos: Pos
+    colour: str
+    covered_colour: str | None
+    covered_object: str | None
+    uncovered_colour: str | None
+    uncovered_object: str | None
+
+
+@dataclass(frozen=True, slots=True)
+class ButtonPressed(Event):
+    """A crate arrived on a button (standing on it does not press it)."""
+
+    kind: ClassVar[str] = "button_pressed"
+    at: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class ButtonReleased(Event):
+    """A crate left a button."""
+
+    kind: ClassVar[str] = "button_released"
+    at: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class DoorsOpened(Event):
+    """Button doors that changed from closed to open at this step."""
+
+    kind: ClassVar[str] = "doors_opened"
+    positions: tuple[Pos, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class DoorsClosed(Event):
+    """Button doors that changed from open to closed at this step."""
+
+    kind: ClassVar[str] = "doors_closed"
+    positions: tuple[Pos, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class KeyPickedUp(Event):
+    """The agent walked into a key and now carries it (it is drawn purple)."""
+
+    kind: ClassVar[str] = "key_picked_up"
+    at: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class KeyDoorOpened(Event):
+    """A key door disappeared, opened ``by`` the agent carrying a key or by a pushed key crate."""
+
+    kind: ClassVar[str] = "key_door_opened"
+    at: Pos
+    by: str  # "agent" | "key_crate"
+    crate_pos: Pos | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class KeyCrateMade(Event):
+    """A crate became a key crate: it absorbed the key it was pushed into (``how`` "key_absorbed",
+    ``key_pos`` where the key was) or the agent's carried key (``how`` "carried_key")."""
+
+    kind: ClassVar[str] = "key_crate_made"
+    at: Pos
+    how: str  # "key_absorbed" | "carried_key"
+    key_pos: Pos | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class CarriedKeyUsedUp(Event):
+    """The agent pushed a key crate into a crate while carrying a key: the key is gone and the
+    crate, already a key crate, stays one."""
+
+    kind: ClassVar[str] = "carried_key_used_up"
+    at: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class KeyCrateDuplicated(Event):
+    """A key crate pushed into an orange crate turned that crate into a key crate too."""
+
+    kind: ClassVar[str] = "key_crate_duplicated"
+    source: Pos
+    target: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class GoalReached(Event):
+    """The agent stepped onto the goal; the episode terminates."""
+
+    kind: ClassVar[str] = "goal_reached"
+    at: Pos
+
+
+EVENT_TYPES: dict[str, type[Event]] = {
+    cls.kind: cls
+    for cls in (
+        Turned,
+        Moved,
+        Blocked,
+        CratePushed,
+        ButtonPressed,
+        ButtonReleased,
+        DoorsOpened,
+        DoorsClosed,
+        KeyPickedUp,
+        KeyDoorOpened,
+        KeyCrateMade,
+        CarriedKeyUsedUp,
+        KeyCrateDuplicated,
+        GoalReached,
+    )
+}
+
+
+def event_from_dict(data: dict[str, Any]) -> Event:
+    """Rebuild an event from :meth:`Event.to_dict` output (lists become tuples again)."""
+    cls = EVENT_TYPES[data["kind"]]
+    kwargs: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        value = data.get(f.name)
+        if isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        kwargs[f.name] = value
+    return cls(**kwargs)
+
+
+# --------------------------------------------------------------------------- run records
+# Records are pydantic models: they cross process boundaries (sweep workers), go into SQLite and
+# JSON, and every agent (single-shot, feedback, discovery, oracle, explorer, random) fills the same
+# ones, so runs compare directly.
+
+
+class LLMCall(BaseModel):
+    """One model call as the backends record it."""
+
+    backend: str
+    model: str
+    messages: list[dict[str, str]]
+    schema_name: str | None = None
+    raw: str = ""
+    parsed: dict[str, Any] | None = None
+    error: str | None = None
+    error_kind: str | None = None  # e.g. "invalid_json", "schema", "empty", "timeout"
+    input_tokens: int = 0
+    output_tokens: int = 0
+    latency_s: float = 0.0
+    retries: int = 0
+    cached: bool = False
+
+
+class TurnRecord(BaseModel):
+    """One planner turn of a closed-loop agent (a single-shot episode has exactly one)."""
+
+    index: int
+    call: LLMCall | None = None
+    reasoning: str = ""
+    requested: list[Any] = Field(default_factory=list)  # actions/skills as the planner gave them
+    actions: list[int] = Field(default_factory=list)  # what the environment executed, 0/1/2
+    events: list[dict[str, Any]] = Field(default_factory=list)
+    report: str = ""
+    invalid: list[str] = Field(default_factory=list)  # what was rejected and why
+    stopped_early: str | None = None
+
+
+class EpisodeRecord(BaseModel):
+    """The summary every agent returns; ``escagent run --json`` prints it."""
+
+    level: str
+    agent: str
+    seed: int | None = None
+    completed: bool
+    steps: int
+    actions: list[int]
+    plan: str = ""
+    llm_calls: int = 0
+    input_tokens: int = 0
+    output_tokens: int = 0
+    seconds: float = 0.0
+    turns: list[TurnRecord] = Field(default_factory=list)
+    budgets: dict[str, Any] = Field(default_factory=dict)
+    config: dict[str, Any] = Field(default_factory=dict)
+    interaction: dict[str, bool] = Field(default_factory=dict)
+    error: str | None = None
+    extra: dict[str, Any] = Field(default_factory=dict)
