@@ -4,8 +4,8 @@ The dynamics of "move forward" follow the thesis' own implementation cell for ce
 its recorded differential traces); they are written out in :meth:`EscGridEnv._forward`. Every step
 returns typed :mod:`escagent.types` events in ``info["events"]``.
 
-Speed: the observation array is kept up to date cell by cell as objects change instead of re-encoding
-the whole grid each step, so a step costs a few dictionary look-ups and one small array copy.
+Speed: the observation array is kept up to date cell by cell as objects change instead of
+re-encoding the whole grid each step, so a step costs a few look-ups and one small array copy.
 """
 
 from __future__ import annotations
@@ -41,6 +41,9 @@ _EMPTY_CODE = (OBJECT_TO_IDX["empty"], 0, 0)
 _AGENT_IDX = OBJECT_TO_IDX["agent"]
 
 
+StepResult = tuple[dict[str, Any], SupportsFloat, bool, bool, dict[str, Any]]
+
+
 def _mission() -> str:
     return MISSION
 
@@ -67,7 +70,9 @@ class EscGridEnv(MiniGridEnv):
         render_mode: ``"rgb_array"`` or ``"human"``.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}  # noqa: RUF012 (gymnasium)
+    agent_pos: tuple[int, int]
+    carrying: WorldObj | None  # type: ignore[assignment]  # MiniGrid declares it as None
 
     def __init__(
         self,
@@ -92,6 +97,8 @@ class EscGridEnv(MiniGridEnv):
             screen_size=screen_size,
             highlight=False,
         )
+        # Three primitives only (the thesis restricted MiniGrid's seven): left, right, forward.
+        self.action_space = spaces.Discrete(3)
         self.observation_space = spaces.Dict(
             {
                 "image": spaces.Box(0, 255, (self.width, self.height, 3), dtype=np.uint8),
@@ -143,7 +150,7 @@ class EscGridEnv(MiniGridEnv):
         image[x, y] = (_AGENT_IDX, COLOR_TO_IDX[colour], self.agent_dir)
         return {"image": image, "direction": self.agent_dir, "mission": self.mission}
 
-    def reset(
+    def reset(  # type: ignore[override]  # MiniGrid annotates with an unbound TypeVar
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         obs, info = super().reset(seed=seed, options=options)
@@ -151,7 +158,7 @@ class EscGridEnv(MiniGridEnv):
         return obs, info
 
     # ------------------------------------------------------------------ dynamics
-    def step(self, action: Any) -> tuple[dict[str, Any], SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> StepResult:  # type: ignore[override]  # unbound TypeVar upstream
         a = int(action)
         if a not in (0, 1, 2):
             raise ValueError(
@@ -172,6 +179,10 @@ class EscGridEnv(MiniGridEnv):
         if self.render_mode == "human":
             self.render()
         return self.gen_obs(), reward, terminated, truncated, {"events": events}
+
+    def _reward(self) -> float:
+        """``1 - 0.99 * step_count / max_steps`` on reaching the goal (the thesis' reward)."""
+        return 1 - 0.99 * (self.step_count / self.max_steps)
 
     def _in_grid(self, x: int, y: int) -> bool:
         return 0 <= x < self.width and 0 <= y < self.height

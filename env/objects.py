@@ -21,8 +21,8 @@ from .minigrid_tables import register_with_minigrid
 register_with_minigrid()  # before any object is built: WorldObj checks its type and colour
 
 
-def _fill(img: np.ndarray, colour: str, inset: float = 0.0) -> None:
-    fill_coords(img, point_in_rect(inset, 1 - inset, inset, 1 - inset), COLORS[colour])
+def _fill(img: np.ndarray, colour: str, inset: float = 0.0) -> np.ndarray:
+    return fill_coords(img, point_in_rect(inset, 1 - inset, inset, 1 - inset), COLORS[colour])
 
 
 class Crate(WorldObj):
@@ -43,8 +43,8 @@ class Crate(WorldObj):
     def set_key_crate(self, value: bool) -> None:
         self.color = "purple" if value else "orange"
 
-    def render(self, img: np.ndarray) -> None:
-        _fill(img, self.color, 0.06)
+    def render(self, img: np.ndarray) -> np.ndarray:
+        return _fill(img, self.color, 0.06)
 
 
 class Button(WorldObj):
@@ -60,8 +60,8 @@ class Button(WorldObj):
     def encode(self) -> tuple[int, int, int]:
         return (OBJECT_TO_IDX[self.type], COLOR_TO_IDX[self.color], int(self.active))
 
-    def render(self, img: np.ndarray) -> None:
-        _fill(img, self.color, 0.25)
+    def render(self, img: np.ndarray) -> np.ndarray:
+        return _fill(img, self.color, 0.25)
 
 
 class ButtonDoor(WorldObj):
@@ -78,12 +78,11 @@ class ButtonDoor(WorldObj):
         # MiniGrid's door states: 0 open, 1 closed.
         return (OBJECT_TO_IDX[self.type], COLOR_TO_IDX[self.color], 0 if self.is_open else 1)
 
-    def render(self, img: np.ndarray) -> None:
-        if self.is_open:
-            fill_coords(img, point_in_rect(0.06, 0.94, 0.06, 0.94), COLORS[self.color])
-            fill_coords(img, point_in_rect(0.16, 0.84, 0.16, 0.84), (0, 0, 0))
-        else:
-            _fill(img, self.color, 0.06)
+    def render(self, img: np.ndarray) -> np.ndarray:
+        if not self.is_open:
+            return _fill(img, self.color, 0.06)
+        fill_coords(img, point_in_rect(0.06, 0.94, 0.06, 0.94), COLORS[self.color])
+        return fill_coords(img, point_in_rect(0.16, 0.84, 0.16, 0.84), (0, 0, 0))
 
 
 class KeyDoor(WorldObj):
@@ -92,8 +91,8 @@ class KeyDoor(WorldObj):
     def __init__(self) -> None:
         super().__init__("keydoor", "cyan")
 
-    def render(self, img: np.ndarray) -> None:
-        _fill(img, self.color, 0.06)
+    def render(self, img: np.ndarray) -> np.ndarray:
+        return _fill(img, self.color, 0.06)
 
 
 class FalseWall(WorldObj):
@@ -105,8 +104,8 @@ class FalseWall(WorldObj):
     def can_overlap(self) -> bool:
         return True
 
-    def render(self, img: np.ndarray) -> None:
-        _fill(img, self.color)
+    def render(self, img: np.ndarray) -> np.ndarray:
+        return _fill(img, self.color)
 
 
 class PlainKey(Key):
@@ -115,22 +114,8 @@ class PlainKey(Key):
     def __init__(self) -> None:
         super().__init__("yellow")
 
-    def render(self, img: np.ndarray) -> None:
-        _fill(img, self.color, 0.2)
-
-
-class PlainWall(Wall):
-    """A grey wall."""
-
-    def __init__(self) -> None:
-        super().__init__("grey")
-
-
-class PlainGoal(Goal):
-    """The green goal."""
-
-    def __init__(self) -> None:
-        super().__init__("green")
+    def render(self, img: np.ndarray) -> np.ndarray:
+        return _fill(img, self.color, 0.2)
 
 
 def object_for_letter(letter: str) -> WorldObj | None:
@@ -183,8 +168,8 @@ def decode_object(type_idx: int, colour_idx: int, state: int) -> WorldObj | None
 
 
 _FROM_LETTER: dict[str, Any] = {
-    "w": PlainWall,
-    "g": PlainGoal,
+    "w": Wall,
+    "g": Goal,
     "c": Crate,
     "K": lambda: Crate(key_crate=True),
     "p": Button,
@@ -195,8 +180,8 @@ _FROM_LETTER: dict[str, Any] = {
     "f": FalseWall,
 }
 _FROM_TYPE: dict[str, Any] = {
-    "wall": PlainWall,
-    "goal": PlainGoal,
+    "wall": Wall,
+    "goal": Goal,
     "key": PlainKey,
     "keydoor": KeyDoor,
     "falsewall": FalseWall,

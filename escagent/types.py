@@ -1,8 +1,8 @@
 """Types that cross a module boundary, in one place.
 
 The environment emits :class:`Event` objects from every ``step``; the reporter, the metrics and the
-discovery verifier read them, and nothing re-derives them from strings or grid diffs. Events are small
-frozen dataclasses (cheap enough for the environment's hot path) with a ``kind`` tag and a
+discovery verifier read them, and nothing re-derives them from strings or grid diffs. Events are
+small frozen dataclasses (cheap enough for the environment's hot path) with a ``kind`` tag and a
 ``to_dict`` for JSON records.
 """
 
@@ -199,6 +199,30 @@ def event_from_dict(data: dict[str, Any]) -> Event:
             value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
         kwargs[f.name] = value
     return cls(**kwargs)
+
+
+# --------------------------------------------------------------------------- perceived state
+
+
+@dataclass(frozen=True, slots=True)
+class Snapshot:
+    """What an agent can perceive of one state, without the environment object.
+
+    The reporter describes it, and planners over the agent's believed world can read it. ``cells``
+    maps every non-empty cell to its :mod:`escagent.vocab` kind (the agent is not a cell);
+    ``covered`` maps a crate's cell to the kind it hides (seen when the crate slid onto it).
+    """
+
+    width: int
+    height: int
+    cells: dict[Pos, str]
+    agent_pos: Pos
+    agent_dir: int  # 0 right, 1 down, 2 left, 3 up
+    carrying: str | None = None  # kind of the carried object ("key") or None
+    covered: dict[Pos, str] = dataclasses.field(default_factory=dict)
+
+    def in_grid(self, pos: Pos) -> bool:
+        return 0 <= pos[0] < self.width and 0 <= pos[1] < self.height
 
 
 # --------------------------------------------------------------------------- run records

@@ -1,4 +1,4 @@
-"""The one vocabulary table of EscGridEnv: object kinds, level letters, colours and MiniGrid indices.
+"""The one vocabulary table of EscGridEnv: object kinds, level letters, colours, MiniGrid types.
 
 Every mapping in the project (letter -> object, object -> colour, MiniGrid type index <-> kind) is
 derived from :data:`OBJECTS` and :data:`NEW_COLOURS`, so adding an object is one row here.

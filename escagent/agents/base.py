@@ -1,9 +1,9 @@
 """The contract every agent fulfils, and the agent registry.
 
-An agent plays one episode of a level and returns an :class:`~escagent.types.EpisodeRecord`; every
-agent (thesis single-shot, feedback loop, discovery, oracle, explorer, random) fills the same record,
-so sweeps, reports and the CLI treat them alike. Agents are looked up by name in :data:`AGENTS`
-(import paths, imported lazily so that listing agents never loads an LLM SDK).
+An agent plays one episode of a level and returns an :class:`~escagent.types.EpisodeRecord`;
+every agent (thesis single-shot, feedback loop, discovery, oracle, explorer, random) fills the
+same record, so sweeps, reports and the CLI treat them alike. Agents are looked up by name in
+:data:`AGENTS` (import paths, imported lazily so that listing agents never loads an LLM SDK).
 """
 
 from __future__ import annotations
@@ -45,7 +45,9 @@ def make_agent(name: str, **options: Any) -> Agent:
     try:
         target = AGENTS[name]
     except KeyError:
-        raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(sorted(AGENTS))}") from None
+        raise ValueError(
+            f"unknown agent {name!r}; known agents: {', '.join(sorted(AGENTS))}"
+        ) from None
     module_name, _, attr = target.partition(":")
     factory = getattr(importlib.import_module(module_name), attr)
     agent: Agent = factory(**options)

@@ -15,7 +15,7 @@ from .base import TurnObserver
 
 
 class RandomAgent:
-    """Picks turn-left / turn-right / forward uniformly at random until the goal or ``max_steps``."""
+    """Picks left / right / forward uniformly at random until the goal or ``max_steps``."""
 
     name = "random"
 

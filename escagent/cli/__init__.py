@@ -15,8 +15,9 @@ COMMAND_MODULES: tuple[str, ...] = ("levels", "demo")
 app = typer.Typer(
     name="escagent",
     help=(
-        "Closed-loop LLM agents that discover EscGridEnv's rules, verify them in the environment and "
-        "keep them as a natural-language world model; plus the thesis' single-shot baseline.\n\n"
+        "Closed-loop LLM agents that discover EscGridEnv's rules, verify them in the environment "
+        "and keep them as a natural-language world model; plus the thesis' single-shot "
+        "baseline.\n\n"
         "Start with `escagent levels list`, then `escagent run --help`."
     ),
     no_args_is_help=True,
