@@ -20,14 +20,20 @@ from .base import (
     GenerationError,
     Reply,
 )
+from .cache import CachedBackend, CacheMiss
+from .registry import BUILTIN_BACKENDS, DEFAULT_BACKEND, check_backend, discover, make_backend
 from .schema import bounded_json_schema, parse_reply
 from .scripted import ScriptedBackend, ScriptExhausted
 
 __all__ = [
+    "BUILTIN_BACKENDS",
+    "DEFAULT_BACKEND",
     "ERROR_KINDS",
     "Backend",
     "BackendError",
     "BackendUnavailable",
+    "CacheMiss",
+    "CachedBackend",
     "CallOptions",
     "ChatMessage",
     "Generation",
@@ -36,5 +42,8 @@ __all__ = [
     "ScriptExhausted",
     "ScriptedBackend",
     "bounded_json_schema",
+    "check_backend",
+    "discover",
+    "make_backend",
     "parse_reply",
 ]

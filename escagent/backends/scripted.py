@@ -115,3 +115,8 @@ class ScriptedBackend(Backend):
 
     def _identity(self) -> dict[str, Any]:
         return {}
+
+
+def availability(**kwargs: Any) -> tuple[bool, str]:
+    """Always usable: no model, no server."""
+    return True, "deterministic replies from a list or a function (tests, examples)"

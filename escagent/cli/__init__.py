@@ -10,7 +10,7 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("levels", "demo")
+COMMAND_MODULES: tuple[str, ...] = ("levels", "demo", "backends")
 
 app = typer.Typer(
     name="escagent",

@@ -1,0 +1,270 @@
+"""``langchain``: any LangChain chat model (``langchain_core`` ``BaseChatModel``) as a backend.
+
+Two ways in:
+
+* wrap a model you built yourself: ``LangChainBackend(ChatOpenAI(model=...))``;
+* name it by import path and keyword arguments, so OpenAI-compatible servers (vLLM, the llama.cpp
+  server, LM Studio) need no new code::
+
+      LangChainBackend(
+          "langchain_openai:ChatOpenAI",
+          model_kwargs={"base_url": "http://localhost:8000/v1", "model": "qwen", "api_key": "x"},
+      )
+
+Structured replies use the model's own JSON-schema support,
+``with_structured_output(schema, method="json_schema", include_raw=True)``; the raw message text
+(or the tool-call arguments, for models that implement structured output by tool calling) is then
+parsed and validated by :class:`~escagent.backends.base.Backend` like every other backend's text.
+Models without structured-output support are asked for plain text and the JSON is read from it
+(``structured="text"`` forces that). Prompts are sent unchanged.
+
+Sampling settings normally belong to the chat model you construct; with ``pass_options=True``
+``temperature``, ``seed`` and ``max_tokens`` from :class:`CallOptions` are sent with every call
+(OpenAI-compatible models accept them). ``options.extra`` is always passed as call keyword
+arguments. ``timeout_s`` is enforced around the call.
+
+Unreachable servers, rejected credentials and unknown models raise
+:class:`~escagent.backends.base.BackendUnavailable`; other provider errors are recorded per call.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import threading
+from collections.abc import Mapping
+from typing import Any, Literal
+
+from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
+
+#: Exception class names (anywhere in the cause chain) meaning "this backend cannot work here".
+FATAL_ERROR_NAMES = frozenset(
+    {
+        "APIConnectionError",
+        "ConnectError",
+        "AuthenticationError",
+        "PermissionDeniedError",
+        "NotFoundError",
+    }
+)
+Structured = Literal["auto", "json_schema", "text"]
+
+
+def load_chat_model(target: str, kwargs: Mapping[str, Any] | None = None) -> Any:
+    """Build ``module:ClassName(**kwargs)``; a missing package or bad path -> BackendUnavailable."""
+    module_name, sep, attr = target.partition(":")
+    if not sep or not module_name or not attr:
+        raise BackendUnavailable(
+            f"chat model {target!r} is not an import path of the form 'package.module:ClassName' "
+            "(e.g. 'langchain_openai:ChatOpenAI')"
+        )
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as err:
+        dist = module_name.split(".")[0].replace("_", "-")
+        raise BackendUnavailable(
+            f"cannot import {module_name!r} ({err}); install it: .venv/bin/pip install {dist}"
+        ) from None
+    factory = getattr(module, attr, None)
+    if factory is None:
+        raise BackendUnavailable(f"{module_name!r} has no attribute {attr!r}")
+    try:
+        chat_model = factory(**dict(kwargs or {}))
+    except Exception as err:  # pydantic validation of the provider's settings, missing API key...
+        raise BackendUnavailable(
+            f"could not build {target} with {dict(kwargs or {})}: {err}"
+        ) from None
+    _require_chat_model(chat_model, target)
+    return chat_model
+
+
+def _require_chat_model(obj: Any, what: str) -> None:
+    from langchain_core.language_models import BaseChatModel
+
+    if not isinstance(obj, BaseChatModel):
+        raise BackendUnavailable(f"{what} is a {type(obj).__name__}, not a LangChain BaseChatModel")
+
+
+def model_label(chat_model: Any) -> str:
+    """The model name a chat model reports (``model_name``/``model``), else its class name."""
+    for attr in ("model_name", "model", "model_id"):
+        value = getattr(chat_model, attr, None)
+        if isinstance(value, str) and value:
+            return value
+    return type(chat_model).__name__
+
+
+def _to_langchain(messages: list[ChatMessage]) -> list[Any]:
+    from langchain_core.messages import AIMessage, HumanMessage, SystemMessage
+
+    kinds = {"system": SystemMessage, "user": HumanMessage, "assistant": AIMessage}
+    return [kinds[m.role](content=m.content) for m in messages]
+
+
+def _is_fatal(err: BaseException) -> bool:
+    seen: set[int] = set()
+    current: BaseException | None = err
+    while current is not None and id(current) not in seen:
+        seen.add(id(current))
+        if isinstance(current, ConnectionError) or type(current).__name__ in FATAL_ERROR_NAMES:
+            return True
+        current = current.__cause__ or current.__context__
+    return False
+
+
+def _message_text(message: Any) -> str:
+    content = getattr(message, "content", message)
+    if isinstance(content, list):  # content blocks
+        parts = [b.get("text", "") if isinstance(b, dict) else str(b) for b in content]
+        return "".join(parts)
+    return content if isinstance(content, str) else str(content)
+
+
+def _run_with_timeout(fn: Any, timeout_s: float | None) -> Any:
+    """Call ``fn()``; raise TimeoutError after ``timeout_s`` (the call then ends in the
+    background)."""
+    if not timeout_s:
+        return fn()
+    box: dict[str, Any] = {}
+
+    def target() -> None:
+        try:
+            box["value"] = fn()
+        except BaseException as err:
+            box["error"] = err
+
+    worker = threading.Thread(target=target, daemon=True, name="escagent-langchain-call")
+    worker.start()
+    worker.join(timeout_s)
+    if worker.is_alive():
+        raise TimeoutError(f"the chat model did not answer within timeout_s={timeout_s}")
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
+class LangChainBackend(Backend):
+    """A LangChain chat model (an instance, or an import path plus ``model_kwargs``)."""
+
+    name = "langchain"
+
+    def __init__(
+        self,
+        chat_model: Any,
+        model_kwargs: Mapping[str, Any] | None = None,
+        model: str | None = None,
+        structured: Structured = "auto",
+        pass_options: bool = False,
+    ) -> None:
+        if isinstance(chat_model, str):
+            kwargs = dict(model_kwargs or {})
+            if model is not None:
+                kwargs.setdefault("model", model)
+            self.target: str | None = chat_model
+            self.chat_model = load_chat_model(chat_model, kwargs)
+        else:
+            if model_kwargs:
+                raise ValueError("model_kwargs only apply when chat_model is an import path")
+            _require_chat_model(chat_model, "chat_model")
+            self.target = None
+            self.chat_model = chat_model
+        self.model = model or model_label(self.chat_model)
+        self.structured: Structured = structured
+        self.pass_options = pass_options
+        self._text_only_schemas: set[str] = set()
+
+    def _call_kwargs(self, options: CallOptions) -> dict[str, Any]:
+        kwargs: dict[str, Any] = {}
+        if self.pass_options:
+            kwargs.update(temperature=options.temperature, seed=options.seed)
+            if options.max_tokens:
+                kwargs["max_tokens"] = options.max_tokens
+        kwargs.update(options.extra)
+        return kwargs
+
+    def _structured_runnable(self, json_schema: dict[str, Any]) -> Any | None:
+        """The model bound to ``json_schema``, or None when it has no structured-output support."""
+        key = json.dumps(json_schema, sort_keys=True)
+        if self.structured == "text" or key in self._text_only_schemas:
+            return None
+        try:
+            return self.chat_model.with_structured_output(
+                json_schema, method="json_schema", include_raw=True
+            )
+        except (NotImplementedError, ValueError, TypeError):
+            if self.structured == "json_schema":
+                raise BackendUnavailable(
+                    f"{type(self.chat_model).__name__} has no JSON-schema structured output; "
+                    "use structured='auto' or 'text'"
+                ) from None
+            self._text_only_schemas.add(key)
+            return None
+
+    def _generate(
+        self, messages: list[ChatMessage], json_schema: dict[str, Any] | None, options: CallOptions
+    ) -> Generation:
+        lc_messages = _to_langchain(messages)
+        kwargs = self._call_kwargs(options)
+        runnable = self._structured_runnable(json_schema) if json_schema else None
+        target = runnable if runnable is not None else self.chat_model
+        try:
+            out = _run_with_timeout(lambda: target.invoke(lc_messages, **kwargs), options.timeout_s)
+        except TimeoutError:
+            raise
+        except Exception as err:
+            if _is_fatal(err):
+                raise BackendUnavailable(
+                    f"{self.model} via {type(self.chat_model).__name__} cannot be used: "
+                    f"{type(err).__name__}: {err} "
+                    "(check the server address, API key and model name)"
+                ) from None
+            kind = "timeout" if "timeout" in type(err).__name__.lower() else "backend_error"
+            raise GenerationError(kind, f"{type(err).__name__}: {err}"[:400]) from None
+        if runnable is not None and isinstance(out, dict) and "raw" in out:
+            message = out["raw"]
+            text = _message_text(message)
+            if not text.strip():
+                calls = getattr(message, "tool_calls", None) or []
+                if calls:
+                    text = json.dumps(calls[0].get("args", {}))
+                elif isinstance(out.get("parsed"), dict):
+                    text = json.dumps(out["parsed"])
+        else:
+            message = out
+            text = _message_text(out)
+        usage = getattr(message, "usage_metadata", None) or {}
+        meta = getattr(message, "response_metadata", None) or {}
+        reason = meta.get("finish_reason") or meta.get("done_reason") or meta.get("stop_reason")
+        return Generation(
+            text=text,
+            input_tokens=int(usage.get("input_tokens", 0) or 0),
+            output_tokens=int(usage.get("output_tokens", 0) or 0),
+            stopped="length" if reason in ("length", "max_tokens") else "stop",
+        )
+
+    def _identity(self) -> dict[str, Any]:
+        return {
+            "class": f"{type(self.chat_model).__module__}.{type(self.chat_model).__qualname__}",
+            "structured": self.structured,
+            "pass_options": self.pass_options,
+        }
+
+
+def availability(**kwargs: Any) -> tuple[bool, str]:
+    """langchain-core importable, and the named chat model class importable when one is given."""
+    import importlib.util
+
+    if importlib.util.find_spec("langchain_core") is None:
+        return False, "langchain-core is not installed (.venv/bin/pip install langchain-core)"
+    target = kwargs.get("chat_model")
+    if isinstance(target, str):
+        module_name = target.partition(":")[0]
+        try:
+            found = importlib.util.find_spec(module_name) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            dist = module_name.split(".")[0].replace("_", "-")
+            return False, f"{module_name} is not installed (.venv/bin/pip install {dist})"
+        return True, f"{target} importable"
+    return True, "wraps any langchain_core chat model (pass chat_model=...)"
