@@ -10,7 +10,7 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("levels", "demo", "backends")
+COMMAND_MODULES: tuple[str, ...] = ("levels", "demo", "replay", "run", "prompt", "backends")
 
 app = typer.Typer(
     name="escagent",
