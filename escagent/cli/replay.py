@@ -56,8 +56,11 @@ def replay_thesis(
         False, "--check", help="Exit with status 1 unless every count matches the thesis'."
     ),
 ) -> None:
-    """Replay recorded runs through EscGridEnv, score them by the thesis' own Interaction and
-    Completeness rules and print ours beside the thesis' published counts."""
+    """Recompute the thesis' Interaction and Completeness tables from recorded runs.
+
+    Every run is replayed through EscGridEnv to the end of its action list and scored by the
+    thesis' own rules; ours are printed beside the thesis' published counts.
+    """
     from rich.console import Console
     from rich.table import Table
 

@@ -212,17 +212,25 @@ GROUPINGS: dict[str, dict[str, Grouping]] = {
 }
 
 
-def tally(
-    scored: Iterable[ScoredRun], key: Callable[[RecordedRun], str], order: Sequence[str] = ()
+def counts_by(
+    outcomes: Iterable[tuple[str, bool, bool]], order: Sequence[str] = ()
 ) -> dict[str, Counts]:
-    """Count Interaction / Completeness / Total per ``key(run)``; keys in ``order`` come first
-    (only those that occur), the rest in first-seen order."""
+    """Count ``(group, interaction, completed)`` outcomes per group, for any episodes (ours or
+    recorded); groups in ``order`` come first (only those that occur), the rest in first-seen
+    order. ``{k: c.to_dict() ...}`` of the result is a table of ``thesis_results.json``."""
     found: dict[str, Counts] = {}
-    for s in scored:
-        found.setdefault(key(s.run), Counts()).add(s.score.interaction, s.score.completed)
+    for group, interaction, completed in outcomes:
+        found.setdefault(group, Counts()).add(interaction, completed)
     ordered = {k: found[k] for k in order if k in found}
     ordered.update({k: v for k, v in found.items() if k not in ordered})
     return ordered
+
+
+def tally(
+    scored: Iterable[ScoredRun], key: Callable[[RecordedRun], str], order: Sequence[str] = ()
+) -> dict[str, Counts]:
+    """:func:`counts_by` of scored recorded runs grouped by ``key(run)``."""
+    return counts_by(((key(s.run), s.score.interaction, s.score.completed) for s in scored), order)
 
 
 def thesis_tables(scored: Iterable[ScoredRun]) -> dict[str, Any]:

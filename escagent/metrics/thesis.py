@@ -170,19 +170,25 @@ def _as_level(level: str | Path | Level) -> Level:
 
 
 def replay_states(
-    level: str | Path | Level, actions: Iterable[int]
+    level: str | Path | Level,
+    actions: Iterable[int],
+    *,
+    random_goal: bool = False,
+    seed: int | None = 0,
 ) -> tuple[ThesisState, list[ThesisState]]:
     """Execute ``actions`` on a fresh ``level`` to the end and return the initial state (after
     reset) and the state after every action.
 
-    The goal of ``*_rand`` levels is not placed (``random_goal=False``), as in the thesis'
-    recordings. Raises ``ValueError`` for an action outside 0/1/2.
+    By default the goal of ``*_rand`` levels is not placed, as in the thesis' recordings; to score
+    one of our episodes on such a level, pass ``random_goal=True`` and the episode's reset
+    ``seed`` so that the goal is where the agent saw it. Raises ``ValueError`` for an action
+    outside 0/1/2.
     """
     from escagent.env import EscGridEnv
 
     lvl = _as_level(level)
-    env = EscGridEnv(lvl, random_goal=False)
-    env.reset(seed=0)
+    env = EscGridEnv(lvl, random_goal=random_goal)
+    env.reset(seed=seed)
     grid = base_matrix(env.grid_text())
     index = index_of(grid)
     initial = ThesisState(agent_xy(env), with_agent(grid, agent_xy(env)), index)
@@ -218,8 +224,16 @@ def score_states(initial: ThesisState, states: Sequence[ThesisState]) -> ThesisS
     )
 
 
-def thesis_score(level: str | Path | Level, actions: Iterable[int]) -> ThesisScore:
+def thesis_score(
+    level: str | Path | Level,
+    actions: Iterable[int],
+    *,
+    random_goal: bool = False,
+    seed: int | None = 0,
+) -> ThesisScore:
     """Replay ``actions`` on ``level`` and score them by the thesis' rules: the one call a sweep
-    or report needs to put an episode of any agent beside the thesis' numbers."""
-    initial, states = replay_states(level, actions)
+    or report needs to put an episode of any agent beside the thesis' numbers (e.g.
+    ``thesis_score(record.level, record.actions)``; see :func:`replay_states` for the goal of
+    ``*_rand`` levels)."""
+    initial, states = replay_states(level, actions, random_goal=random_goal, seed=seed)
     return score_states(initial, states)

@@ -120,3 +120,30 @@ def test_checks_on_hand_written_states() -> None:
 def test_bad_action_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match="invalid action"):
         thesis_score(load_level("lvl_1"), [FWD, 7])
+
+
+def test_rand_levels_have_no_goal_unless_asked_for() -> None:
+    from escagent.env import make
+
+    env = make("lvl_1_rand")
+    env.reset(seed=5)
+    assert env.goal_pos is not None
+    gx, gy = env.goal_pos
+    turn, back = (RIGHT, LEFT) if gy > 8 else (LEFT, RIGHT)
+    actions = [turn] + [FWD] * abs(gy - 8) + [back] + [FWD] * (gx - 5)
+    assert thesis_score("lvl_1_rand", actions, random_goal=True, seed=5).completed
+    assert not thesis_score("lvl_1_rand", actions).completed  # as recorded: no goal placed
+
+
+def test_counts_by_orders_groups_like_the_thesis() -> None:
+    from escagent.metrics.recorded import counts_by
+
+    rows = [
+        ("qwen", True, False),
+        ("llama3", False, True),
+        ("mine", True, True),
+        ("qwen", False, False),
+    ]
+    table = counts_by(rows, order=("llama3", "qwen", "deepseek"))
+    assert list(table) == ["llama3", "qwen", "mine"]
+    assert table["qwen"].to_dict() == {"Interaction": 1, "Completeness": 0, "Total": 2}
