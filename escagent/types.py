@@ -168,6 +168,20 @@ class GoalReached(Event):
     at: Pos
 
 
+#: Event kinds a plain move or turn produces; anything else surprises the actor.
+MOVE_EVENTS: frozenset[str] = frozenset({"turned", "moved"})
+
+
+@dataclass(frozen=True, slots=True)
+class PlannedStep:
+    """One environment action of a compiled chunk, with the event kinds it is expected to cause
+    (the actor stops the chunk at any other) and the requested item it came from."""
+
+    action: int
+    expects: frozenset[str] = MOVE_EVENTS
+    origin: str = ""
+
+
 EVENT_TYPES: dict[str, type[Event]] = {
     cls.kind: cls
     for cls in (
@@ -247,6 +261,22 @@ class LLMCall(BaseModel):
     latency_s: float = 0.0
     retries: int = 0
     cached: bool = False
+
+
+class Budgets(BaseModel):
+    """Limits of one closed-loop episode; whichever runs out first ends it."""
+
+    env_steps: int = Field(default=300, gt=0)
+    llm_calls: int = Field(default=40, gt=0)
+    tokens: int = Field(default=500_000, gt=0)
+    chunk: int = Field(default=12, gt=0, description="most actions or skills per reply")
+
+    def left(self, steps: int, calls: int, tokens: int) -> dict[str, int]:
+        return {
+            "env_steps": self.env_steps - steps,
+            "llm_calls": self.llm_calls - calls,
+            "tokens": self.tokens - tokens,
+        }
 
 
 class TurnRecord(BaseModel):

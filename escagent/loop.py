@@ -1,0 +1,151 @@
+"""The closed Planner-Actor-Reporter loop, readable in one screen.
+
+Each turn: the reporter describes the state, the planner (an LLM) proposes the next chunk of
+actions, the action interface compiles and validates them (what it rejects is told back), the actor
+executes them until something unexpected happens, and the reporter turns the events into the
+feedback the next turn reads. The loop ends at the goal or when a budget (environment steps, LLM
+calls, tokens) runs out. Agent-specific behaviour (the discovery agent's memory) hangs on
+:class:`LoopHooks`; the feedback agent uses them as they are.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+from escagent import actor
+from escagent.agents.base import TurnObserver
+from escagent.env import EscGridEnv
+from escagent.history import History
+from escagent.planner import Decision, Planner, PromptParts
+from escagent.reporting import Reporter
+from escagent.types import Budgets, EpisodeRecord, Event, PlannedStep, TurnRecord
+
+
+class Compiler(Protocol):
+    """What the loop needs of an action interface: turn requested items into planned steps."""
+
+    def __call__(
+        self, items: Sequence[Any], env: EscGridEnv
+    ) -> tuple[list[PlannedStep], list[str]]: ...
+
+
+class LoopHooks:
+    """Extension points of the loop. The defaults give the plain feedback agent."""
+
+    def __init__(self, world_model: str = "") -> None:
+        self.world_model_text = world_model
+
+    def world_model(self) -> str:
+        return self.world_model_text or "None given: find out what the colours do by trying."
+
+    def extra(self, env: EscGridEnv, reporter: Reporter) -> str:
+        """Extra prompt sections (the discovery agent lists unknown colours and hypotheses)."""
+        return ""
+
+    def on_decision(self, turn: int, decision: Decision, step: int) -> list[str]:
+        """See the planner's decision; return notes to tell the planner (e.g. rejected rules)."""
+        return []
+
+    def on_step(self, step: int, events: list[Event]) -> None:
+        """See every executed step's events (the discovery agent verifies rules here)."""
+
+    def finish(self, record: EpisodeRecord) -> None:
+        """Add agent-specific results to the finished record."""
+
+
+def run_loop(
+    env: EscGridEnv,
+    planner: Planner,
+    compile_items: Compiler,
+    *,
+    budgets: Budgets,
+    reporter: Reporter,
+    hooks: LoopHooks,
+    history: History,
+    agent: str,
+    seed: int | None,
+    observer: TurnObserver | None = None,
+) -> EpisodeRecord:
+    """Play one episode on an already reset ``env``; see the module docstring."""
+    started = time.perf_counter()
+    record = EpisodeRecord(
+        level=env.level.name,
+        agent=agent,
+        seed=seed,
+        completed=False,
+        steps=0,
+        actions=[],
+        budgets=budgets.model_dump(),
+    )
+    stop = "the goal was reached"
+    while not record.completed:
+        left = budgets.left(
+            env.step_count, record.llm_calls, record.input_tokens + record.output_tokens
+        )
+        if min(left.values()) <= 0:
+            stop = "budget exhausted: " + ", ".join(k for k, v in left.items() if v <= 0)
+            break
+        parts = PromptParts(
+            hooks.world_model(),
+            reporter.describe(env, coordinates_note=False),
+            history.render(),
+            _budget_text(left),
+            hooks.extra(env, reporter),
+        )
+        decision = planner.decide(parts)
+        record.llm_calls += 1
+        record.input_tokens += decision.call.input_tokens
+        record.output_tokens += decision.call.output_tokens
+        notes = hooks.on_decision(len(record.turns), decision, env.step_count)
+        steps, invalid = compile_items(decision.actions, env)
+        if decision.call.error:
+            invalid.insert(
+                0,
+                f"your reply could not be used ({decision.call.error_kind}: "
+                f"{decision.call.error}); reply with the JSON object asked for",
+            )
+        outcome = actor.execute(env, steps, max_steps=left["env_steps"], on_step=hooks.on_step)
+        report = reporter.report(outcome.steps, env)
+        if outcome.stopped_early:
+            report += f"\nThe chunk stopped early: {outcome.stopped_early}."
+        turn = TurnRecord(
+            index=len(record.turns),
+            call=decision.call,
+            reasoning=decision.reasoning,
+            requested=[_plain(item) for item in decision.actions],
+            actions=outcome.actions,
+            events=[e.to_dict() for e in outcome.events],
+            report=report,
+            invalid=invalid + notes,
+            stopped_early=outcome.stopped_early,
+        )
+        record.turns.append(turn)
+        record.actions += outcome.actions
+        history.add(turn)
+        if observer is not None:
+            observer(turn)
+        record.completed = outcome.terminated
+        if outcome.truncated:
+            stop = "the episode's step limit was reached"
+            break
+    record.steps = env.step_count
+    record.plan = record.turns[-1].reasoning if record.turns else ""
+    record.extra["stop_reason"] = stop
+    record.seconds = time.perf_counter() - started
+    hooks.finish(record)
+    return record
+
+
+def _budget_text(left: dict[str, int]) -> str:
+    return (
+        f"{left['env_steps']} environment steps, {left['llm_calls']} replies and "
+        f"{left['tokens']} tokens left."
+    )
+
+
+def _plain(item: Any) -> Any:
+    """A requested item as JSON-friendly data for the record."""
+    dump = getattr(item, "model_dump", None)
+    return dump(mode="json") if callable(dump) else item
