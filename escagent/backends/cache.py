@@ -24,7 +24,6 @@ each write is one short transaction.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import sqlite3
@@ -93,20 +92,11 @@ class ReplayStore:
         self.db.enable_wal()
         self.db.execute(f"PRAGMA busy_timeout = {int(busy_timeout_s * 1000)}")
         self._lock = threading.Lock()
-        if TABLE not in self.db.table_names():
-            with contextlib.suppress(sqlite3.OperationalError):  # another process was first
-                self.db.table(TABLE).create(
-                    {
-                        "key": str,
-                        "backend": str,
-                        "model": str,
-                        "schema_name": str,
-                        "record": str,
-                        "stored_at": float,
-                    },
-                    pk="key",
-                    if_not_exists=True,
-                )
+        with self._lock, self.db.conn:  # IF NOT EXISTS: safe when processes start together
+            self.db.conn.execute(
+                f"CREATE TABLE IF NOT EXISTS {TABLE} (key TEXT PRIMARY KEY, backend TEXT, "
+                "model TEXT, schema_name TEXT, record TEXT, stored_at REAL)"
+            )
 
     def get(self, key: str) -> LLMCall | None:
         with self._lock:

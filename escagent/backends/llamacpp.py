@@ -26,6 +26,7 @@ thread-safe).
 
 from __future__ import annotations
 
+import atexit
 import json
 import math
 import os
@@ -49,6 +50,15 @@ _INSTALL_HINT = (
 
 _models: dict[tuple[str, int, int, str | None], tuple[Any, threading.Lock]] = {}
 _models_lock = threading.Lock()
+
+
+@atexit.register
+def _close_models() -> None:
+    """Free loaded models while the interpreter is intact (``Llama.__del__`` at exit is noisy)."""
+    with _models_lock:
+        for llama, _ in _models.values():
+            llama.close()
+        _models.clear()
 
 
 def free_cores() -> int:

@@ -1,4 +1,4 @@
-"""Backends by name: built-ins, entry-point plugins (a real dist-info on sys.path), the CLI table."""
+"""Backends by name: built-ins, entry-point plugins (a dist-info on sys.path), the CLI table."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from escagent.backends.langchain import LangChainBackend
 from escagent.backends.llamacpp import LlamaCppBackend
 from escagent.backends.ollama import OllamaBackend
 
-PLUGIN = '''
+PLUGIN = """
 from escagent.backends import Backend, Generation
 
 
@@ -39,7 +39,7 @@ class EchoBackend(Backend):
 class Broken:
     def __init__(self, **options):
         pass
-'''
+"""
 
 
 @pytest.fixture
@@ -88,7 +88,7 @@ def test_make_builtin(name: str, options: dict[str, object], cls: type) -> None:
 
 
 def test_unknown_name() -> None:
-    with pytest.raises(ValueError, match="known backends: .*llamacpp"):
+    with pytest.raises(ValueError, match=r"known backends: .*llamacpp"):
         make_backend("gpt-17")
     assert check_backend("gpt-17")[0] is False
 
