@@ -37,6 +37,7 @@ class Agent(Protocol):
 #: name -> "module:factory". A factory takes keyword options and returns an :class:`Agent`.
 AGENTS: dict[str, str] = {
     "random": "escagent.agents.random_agent:RandomAgent",
+    "single-shot": "escagent.agents.single_shot:SingleShotAgent",
 }
 
 

@@ -1,0 +1,380 @@
+"""``escagent run``: play one episode of a level with any registered agent.
+
+Options shared by every agent are declared here (``--agent --level --seed --backend --model
+--backend-opt --max-steps --json --png --record``). Everything else on the command line is an
+option of the chosen agent, taken from its factory's keyword parameters: ``--nlwm gold`` becomes
+``nlwm="gold"``, ``--plan-chars 80`` becomes ``plan_chars=80`` (converted to the parameter's type),
+a bare ``--flag`` / ``--no-flag`` sets a boolean. So a new agent in
+:data:`escagent.agents.base.AGENTS` gets a working ``run`` command without touching this module;
+``escagent run --agent NAME --agent-options`` lists what it takes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import inspect
+import json
+import re
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+import typer
+
+#: Common options -> the factory parameter they fill (when the agent has it).
+COMMON_PARAMETERS: dict[str, str] = {
+    "--backend": "backend",
+    "--model": "model",
+    "--backend-opt": "backend_options",
+    "--max-steps": "max_steps",
+}
+_NAME = re.compile(r"^--([a-z][a-z0-9-]*)$")
+
+
+class OptionError(ValueError):
+    """An agent option on the command line does not fit the agent."""
+
+
+def register(app: typer.Typer) -> None:
+    app.command(
+        "run",
+        context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+    )(run)
+
+
+# ----------------------------------------------------------------------------- agent options
+
+
+def agent_factory(name: str) -> Any:
+    """The factory registered for agent ``name`` (imported now)."""
+    from escagent.agents.base import AGENTS
+
+    try:
+        target = AGENTS[name]
+    except KeyError:
+        raise OptionError(
+            f"unknown agent {name!r}; known agents: {', '.join(sorted(AGENTS))}"
+        ) from None
+    module_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module_name), attr)
+
+
+def agent_parameters(factory: Any) -> dict[str, tuple[Any, Any]]:
+    """Keyword parameters of a factory: name -> (type hint, default)."""
+    target = factory.__init__ if inspect.isclass(factory) else factory
+    try:
+        hints = typing.get_type_hints(target)
+    except Exception:  # unresolvable hints: accept the raw strings
+        hints = {}
+    out: dict[str, tuple[Any, Any]] = {}
+    for param in inspect.signature(factory).parameters.values():
+        if param.kind in (param.VAR_POSITIONAL, param.VAR_KEYWORD):
+            continue
+        out[param.name] = (hints.get(param.name, Any), param.default)
+    return out
+
+
+def parameter_docs(factory: Any) -> dict[str, str]:
+    """Descriptions from the factory's Google-style ``Args:`` docstring section."""
+    doc = inspect.getdoc(factory) or ""
+    docs: dict[str, str] = {}
+    current: list[str] = []
+    in_args = False
+    for line in doc.splitlines():
+        if line.strip() == "Args:":
+            in_args = True
+            continue
+        if in_args and line and not line.startswith(" "):
+            break
+        match = re.match(r"^ {4}([a-z_][a-z0-9_, ]*):\s*(.*)$", line) if in_args else None
+        if match:
+            current = [n.strip() for n in match.group(1).split(",")]
+            for name in current:
+                docs[name] = match.group(2)
+        elif in_args and line.strip():
+            for name in current:
+                docs[name] += " " + line.strip()
+    return docs
+
+
+def convert(name: str, hint: Any, raw: str) -> Any:
+    """Validate a command-line string against a parameter's type hint (pydantic, lax mode)."""
+    from pydantic import TypeAdapter, ValidationError
+
+    try:
+        adapter: TypeAdapter[Any] = TypeAdapter(hint)
+    except Exception:  # a type pydantic cannot check: pass the string through
+        return raw
+    candidates: list[Any] = [raw]
+    if raw[:1] in "{[" or raw in ("null", "true", "false"):
+        with contextlib.suppress(ValueError):
+            candidates.insert(0, json.loads(raw))
+    for candidate in candidates:
+        try:
+            return adapter.validate_python(candidate)
+        except ValidationError as err:
+            last = err
+    problem = last.errors(include_url=False)[0].get("msg", "invalid value")
+    raise OptionError(f"--{name.replace('_', '-')} {raw!r}: {problem}")
+
+
+def _is_bool(hint: Any) -> bool:
+    union = typing.get_origin(hint) in (typing.Union, types.UnionType)
+    return hint is bool or (union and bool in typing.get_args(hint))
+
+
+def parse_agent_args(agent: str, factory: Any, args: list[str]) -> dict[str, Any]:
+    """Turn the extra command-line tokens into keyword options of ``factory``."""
+    params = agent_parameters(factory)
+    common = set(COMMON_PARAMETERS.values())
+    out: dict[str, Any] = {}
+    i = 0
+    while i < len(args):
+        token = args[i]
+        key, eq, inline = token.partition("=")
+        match = _NAME.match(key)
+        if not match:
+            raise OptionError(
+                f"unexpected argument {token!r}; agent options look like --name value"
+            )
+        name = match.group(1).replace("-", "_")
+        negated = name.startswith("no_") and name[3:] in params and _is_bool(params[name[3:]][0])
+        if negated:
+            name = name[3:]
+        if name not in params or name in common:
+            known = ", ".join(f"--{n.replace('_', '-')}" for n in params if n not in common)
+            raise OptionError(
+                f"agent {agent!r} has no option {key}; its options: {known or 'none'} "
+                f"(see `escagent run --agent {agent} --agent-options`)"
+            )
+        hint = params[name][0]
+        if negated or (
+            _is_bool(hint) and not eq and (i + 1 >= len(args) or args[i + 1][:2] == "--")
+        ):
+            out[name] = not negated
+            i += 1
+            continue
+        if eq:
+            raw = inline
+            i += 1
+        elif i + 1 < len(args):
+            raw = args[i + 1]
+            i += 2
+        else:
+            raise OptionError(f"option {key} of agent {agent!r} needs a value")
+        out[name] = convert(name, hint, raw)
+    return out
+
+
+def common_options(agent: str, factory: Any, given: dict[str, Any]) -> dict[str, Any]:
+    """The shared options the user gave, as the factory's keyword arguments."""
+    params = agent_parameters(factory)
+    out: dict[str, Any] = {}
+    for flag, value in given.items():
+        if value is None or value == {}:
+            continue
+        param = COMMON_PARAMETERS[flag]
+        if param not in params:
+            raise OptionError(f"agent {agent!r} does not take {flag}")
+        out[param] = value
+    return out
+
+
+def parse_backend_opts(items: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs; values are read as JSON when they parse (numbers, booleans)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise OptionError(f"--backend-opt takes KEY=VALUE (e.g. n_threads=1), got {item!r}")
+        try:
+            out[key.strip()] = json.loads(value)
+        except ValueError:
+            out[key.strip()] = value
+    return out
+
+
+def type_name(hint: Any) -> str:
+    """A short readable form of a type hint: ``base|cot``, ``int | None``, ``str``."""
+    origin = typing.get_origin(hint)
+    if origin is typing.Literal:
+        return "|".join(str(a) for a in typing.get_args(hint))
+    if origin in (typing.Union, types.UnionType):
+        return " | ".join(type_name(a) for a in typing.get_args(hint))
+    if hint is type(None):
+        return "None"
+    if isinstance(hint, type) and origin is None:
+        return hint.__name__
+    return str(hint).replace("typing.", "").replace("collections.abc.", "")
+
+
+def describe_options(agent: str, factory: Any) -> str:
+    """A plain listing of an agent's own options, for ``--agent-options``."""
+    docs = parameter_docs(factory)
+    common = set(COMMON_PARAMETERS.values())
+    lines = [f"options of agent {agent!r} (after the common ones, e.g. --level lvl_5):"]
+    for name, (hint, default) in agent_parameters(factory).items():
+        if name in common:
+            continue
+        shown = "required" if default is inspect.Parameter.empty else f"default {default!r}"
+        kind = type_name(hint)
+        lines.append(f"  --{name.replace('_', '-')}  ({kind}; {shown})")
+        if docs.get(name):
+            lines.append(f"      {docs[name]}")
+    taken = [
+        flag for flag, param in COMMON_PARAMETERS.items() if param in agent_parameters(factory)
+    ]
+    lines.append(f"common options it takes: {', '.join(taken) or 'none'} (and --level, --seed)")
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- output
+
+
+def final_state_png(level: str, record: Any, max_steps: int | None, path: Path) -> Path:
+    """Replay the episode's executed actions (the environment is deterministic) and save the
+    final frame; works for every agent, since every record lists its executed actions."""
+    from escagent.env import make
+
+    env = make(level, max_steps=max_steps, random_goal=bool(record.config.get("random_goal", True)))
+    env.reset(seed=record.seed)
+    for action in record.actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    return env.save_png(path)
+
+
+def summary(record: Any, png: Path | None) -> dict[str, Any]:
+    """The one JSON object ``--json`` prints."""
+    data = record.model_dump(
+        mode="json",
+        include={
+            "level",
+            "agent",
+            "seed",
+            "completed",
+            "steps",
+            "actions",
+            "plan",
+            "llm_calls",
+            "input_tokens",
+            "output_tokens",
+            "seconds",
+            "error",
+        },
+    )
+    data["invalid"] = [reason for turn in record.turns for reason in turn.invalid]
+    data["png"] = str(png) if png is not None else None
+    return data
+
+
+def _actions_text(actions: list[int], limit: int = 120) -> str:
+    shown = " ".join(str(a) for a in actions[:limit])
+    more = f" ... ({len(actions) - limit} more)" if len(actions) > limit else ""
+    return f"{shown}{more}" if actions else "(none)"
+
+
+def print_human(record: Any, png: Path | None) -> None:
+    """Plan, actions, rejected parts and the outcome, for people."""
+    typer.echo(f"level {record.level}, agent {record.agent}, seed {record.seed}")
+    backend = record.config.get("backend")
+    if backend:
+        typer.echo(f"backend {backend}, model {record.config.get('model')}")
+    if record.plan:
+        typer.echo(f"plan: {record.plan}")
+    for turn in record.turns:
+        if turn.requested:
+            typer.echo(f"requested: {_actions_text(list(turn.requested))}")
+        for reason in turn.invalid:
+            typer.echo(f"rejected: {reason}")
+    typer.echo(f"actions (0 left, 1 right, 2 forward): {_actions_text(record.actions)}")
+    outcome = "goal reached" if record.completed else "goal not reached"
+    typer.echo(
+        f"outcome: {outcome} after {record.steps} steps; {record.llm_calls} LLM call(s), "
+        f"{record.input_tokens} input / {record.output_tokens} output tokens, "
+        f"{record.seconds:.1f} s"
+    )
+    if record.error:
+        typer.echo(f"error: {record.error}")
+    if png is not None:
+        typer.echo(f"saved {png}")
+
+
+# ----------------------------------------------------------------------------- command
+
+
+def run(
+    ctx: typer.Context,
+    agent: str = typer.Option("single-shot", "--agent", "-a", help="Agent name (see AGENTS)."),
+    level: str = typer.Option("lvl_1", "--level", "-l", help="Built-in level name or .level file."),
+    seed: int | None = typer.Option(None, help="Reset seed (also the model's seed)."),
+    backend: str | None = typer.Option(
+        None, help="LLM backend: llamacpp (default: embedded Gemma 3 270M), ollama, langchain, ..."
+    ),
+    model: str | None = typer.Option(None, help="Model for the backend, e.g. qwen2.5:14b."),
+    backend_opt: list[str] = typer.Option(
+        [], "--backend-opt", help="Backend setting KEY=VALUE, repeatable (e.g. n_threads=1)."
+    ),
+    max_steps: int | None = typer.Option(None, help="Step budget (default: the level's)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead."),
+    png: Path | None = typer.Option(
+        None, help="Where to save the final state (default: out/run-AGENT-LEVEL.png)."
+    ),
+    no_png: bool = typer.Option(False, "--no-png", help="Do not save a picture."),
+    record_file: Path | None = typer.Option(
+        None, "--record", help="Also write the full episode record (every call) as JSON here."
+    ),
+    agent_options: bool = typer.Option(
+        False, "--agent-options", help="List the chosen agent's own options and exit."
+    ),
+) -> None:
+    """Play one episode of LEVEL with AGENT and print its plan, actions and outcome.
+
+    Any other option belongs to the agent, e.g. `escagent run --agent single-shot --level lvl_5
+    --nlwm gold --prompt cot --encoding text`; `--agent-options` lists them. Without backend
+    options the single-shot agent runs on the embedded Gemma 3 270M.
+    """
+    from escagent.backends import BackendError
+
+    try:
+        factory = agent_factory(agent)
+        if agent_options:
+            typer.echo(describe_options(agent, factory))
+            return
+        options = parse_agent_args(agent, factory, list(ctx.args))
+        given = {
+            "--backend": backend,
+            "--model": model,
+            "--backend-opt": parse_backend_opts(backend_opt),
+            "--max-steps": max_steps,
+        }
+        options.update(common_options(agent, factory, given))
+        try:
+            instance = factory(**options)
+        except TypeError as err:  # e.g. a required option missing
+            raise OptionError(f"agent {agent!r}: {err}") from None
+        if not as_json:
+            typer.echo(f"running {agent} on {level} ...", err=True)
+        record = instance.run(level, seed=seed)
+        picture = None
+        if not no_png:
+            target = png or Path("out") / f"run-{agent}-{Path(level).stem}.png"
+            picture = final_state_png(level, record, max_steps, target)
+    except BackendError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(1) from None
+    except (ValueError, OSError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    if record_file is not None:
+        record_file.parent.mkdir(parents=True, exist_ok=True)
+        record_file.write_text(record.model_dump_json(indent=2), encoding="utf-8")
+    if as_json:
+        typer.echo(json.dumps(summary(record, picture)))
+    else:
+        print_human(record, picture)
+        if record_file is not None:
+            typer.echo(f"record written to {record_file}")
