@@ -61,3 +61,18 @@ def test_golden(name: str) -> None:
         f"reporter output for {name} differs from {path}; if the change is intended, "
         "regenerate with ESCAGENT_UPDATE_GOLDEN=1 and review the diff"
     )
+
+
+OBJECT_WORDS = ("crate", "button", "key", "door", "wall")
+
+
+@pytest.mark.parametrize("name", ["lvl_3", "lvl_8", "lvl_10", "lvl_13b"])
+def test_colour_sections_never_name_objects(name: str) -> None:
+    text = render_golden(name)
+    colour_part = "".join(
+        section
+        for section in text.split("\n== ")
+        if section.split("\n", 1)[0].endswith("(colours)")
+    )
+    assert colour_part
+    assert not [w for w in OBJECT_WORDS if w in colour_part.lower()]
