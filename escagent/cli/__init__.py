@@ -10,7 +10,16 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("levels", "demo", "replay", "run", "prompt", "backends")
+COMMAND_MODULES: tuple[str, ...] = (
+    "levels",
+    "demo",
+    "replay",
+    "run",
+    "prompt",
+    "backends",
+    "sweep",
+    "report",
+)
 
 app = typer.Typer(
     name="escagent",

@@ -1,0 +1,449 @@
+"""Experiment configs: a YAML or TOML file naming the grid an ``escagent sweep`` runs.
+
+A config names the agents (each with its own ``make_agent`` options), the levels, the seeds and
+the condition axes (models, prompts, encodings, world models)::
+
+    name: thesis-single-shot
+    levels: [lvl_1, lvl_3, lvl_5, lvl_9, lvl_11, lvl_12]
+    repeats: 3                       # or seeds: [0, 1, 2]  or  seeds: {start: 0, count: 3}
+    agents:
+      - name: single-shot            # a registry name (escagent.agents.AGENTS) or "module:Factory"
+        options: {max_tokens: 200}   # passed to make_agent unchanged
+      - random                       # shorthand for {name: random}
+    axes:
+      models:                        # each sets the agent options backend / model / backend_options
+        - {label: llama3, backend: ollama, model: "llama3:70b"}
+      prompts: [base, cot]           # sets the option prompt
+      encodings: [matrix, text]      # sets the option encoding
+      world_models: [none, gold]     # sets the option nlwm
+
+An axis multiplies only the agents it applies to: those whose factory takes the option(s) the axis
+sets (found from the factory's signature), unless the agent lists ``axes`` itself, and unless the
+agent fixes that option in its ``options`` (a fixed option wins). So ``random`` above runs once per
+level and seed, ``single-shot`` once per level, seed, model, prompt, encoding and world model.
+
+``curriculum: true`` runs the levels in the given order as one chain per agent, condition and seed
+(carrying the agent's memory); string options may then use ``{run_dir}`` (the folder of the sweep
+database) and ``{chain}`` (a stable id of the chain), e.g.
+``memory_db: "{run_dir}/memory/{chain}.sqlite"``.
+
+Every problem is reported as :class:`ConfigError` naming the file, the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+import tomllib
+import types
+import typing
+from collections.abc import Iterable
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+#: Placeholders a string option may contain (replaced by the runner).
+PLACEHOLDERS = ("{run_dir}", "{chain}")
+AxisName = Literal["models", "prompts", "encodings", "world_models"]
+#: axis -> the agent options it sets (the first one decides whether the axis applies).
+AXIS_OPTIONS: dict[str, tuple[str, ...]] = {
+    "models": ("backend", "model", "backend_options"),
+    "prompts": ("prompt",),
+    "encodings": ("encoding",),
+    "world_models": ("nlwm",),
+}
+#: Error kinds of an LLM call that make an episode a *failure* (retried on resume) rather than a
+#: result, by default: the backend failed, not the model.
+DEFAULT_FAILURE_KINDS = ("backend_error", "timeout")
+
+
+class ConfigError(ValueError):
+    """A config file is unreadable or invalid; the message names the file and every bad field."""
+
+
+class ModelSpec(BaseModel):
+    """One entry of the models axis: a backend and a model for it."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    backend: str = "llamacpp"
+    model: str | None = None
+    label: str | None = Field(
+        default=None, description="name in reports; thesis anchors match llama3, qwen, deepseek"
+    )
+    options: dict[str, Any] = Field(default_factory=dict, description="backend_options")
+
+    @property
+    def name(self) -> str:
+        """The label, else the model tag without its size (``llama3:70b`` -> ``llama3``), else
+        the backend name."""
+        if self.label:
+            return self.label
+        if self.model:
+            return Path(self.model).name.split(":")[0]
+        return self.backend
+
+
+class AgentSpec(BaseModel):
+    """One agent of the grid and its fixed options."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(description="registry name (escagent.agents.AGENTS) or module:Factory")
+    label: str | None = Field(default=None, description="name in reports (default: name)")
+    options: dict[str, Any] = Field(default_factory=dict)
+    axes: list[AxisName] | None = Field(
+        default=None, description="axes that apply (default: from the factory's signature)"
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shorthand(cls, data: Any) -> Any:
+        return {"name": data} if isinstance(data, str) else data
+
+    @property
+    def display(self) -> str:
+        return self.label or self.name
+
+
+class Seeds(BaseModel):
+    """A range of seeds: ``start, start + 1, ..., start + count - 1``."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    start: int = 0
+    count: int = Field(ge=1)
+
+
+class Axes(BaseModel):
+    """Condition axes. An omitted axis is not multiplied and sets no option (agent default)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    models: list[ModelSpec] | None = Field(default=None, min_length=1)
+    prompts: list[str] | None = Field(default=None, min_length=1)
+    encodings: list[str] | None = Field(default=None, min_length=1)
+    world_models: list[str] | None = Field(default=None, min_length=1)
+
+    @field_validator("models", mode="before")
+    @classmethod
+    def _model_shorthand(cls, value: Any) -> Any:
+        """``"llamacpp"`` or ``"ollama:llama3:70b"`` -> ``{backend, model}``."""
+        if not isinstance(value, list):
+            return value
+        out = []
+        for item in value:
+            if isinstance(item, str):
+                backend, _, model = item.partition(":")
+                item = {"backend": backend, "model": model or None}
+            out.append(item)
+        return out
+
+
+class ExperimentConfig(BaseModel):
+    """A validated experiment (see the module docstring)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=80)
+    description: str = ""
+    levels: list[str] = Field(min_length=1)
+    seeds: list[int] | Seeds | None = None
+    repeats: int | None = Field(default=None, ge=1, description="shorthand for seeds 0..repeats-1")
+    agents: list[AgentSpec] = Field(min_length=1)
+    axes: Axes = Field(default_factory=Axes)
+    curriculum: bool = False
+    max_attempts: int = Field(default=3, ge=1, description="tries per episode over all resumes")
+    failure_kinds: list[str] = Field(default_factory=lambda: list(DEFAULT_FAILURE_KINDS))
+
+    @model_validator(mode="after")
+    def _seeds_or_repeats(self) -> ExperimentConfig:
+        if self.seeds is not None and self.repeats is not None:
+            raise ValueError("give seeds or repeats, not both")
+        if isinstance(self.seeds, list) and len(set(self.seeds)) != len(self.seeds):
+            raise ValueError("seeds: every seed must be listed once")
+        return self
+
+    @property
+    def seed_list(self) -> list[int]:
+        """The seeds every cell runs with (default: the single seed 0)."""
+        if isinstance(self.seeds, Seeds):
+            return list(range(self.seeds.start, self.seeds.start + self.seeds.count))
+        if isinstance(self.seeds, list):
+            return list(self.seeds)
+        return list(range(self.repeats or 1))
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+def _read(path: Path) -> Any:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such config file (see `escagent sweep --list`)") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError(f"{path}: cannot read it ({err})") from None
+    try:
+        if path.suffix.lower() == ".toml":
+            return tomllib.loads(text)
+        return yaml.safe_load(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML ({err})") from None
+    except yaml.YAMLError as err:
+        where = getattr(err, "problem_mark", None)
+        at = f" at line {where.line + 1}, column {where.column + 1}" if where else ""
+        raise ConfigError(f"{path}: not valid YAML{at} ({getattr(err, 'problem', err)})") from None
+
+
+def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set ``data["a"]["b"] = value`` for ``dotted == "a.b"`` (list items by index), creating
+    dicts on the way; used by ``escagent sweep --set``."""
+    parts = dotted.split(".")
+    node: Any = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise ConfigError(f"--set {dotted}: {part!r} is not an index of a {len(node)}-list")
+            if last:
+                node[int(part)] = value
+            else:
+                node = node[int(part)]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                node = node.setdefault(part, {})
+        else:
+            raise ConfigError(f"--set {dotted}: {'.'.join(parts[:i])} is not a mapping or list")
+
+
+def parse_config(
+    data: Any, source: str = "<config>", base_dir: Path | None = None, check: bool = True
+) -> ExperimentConfig:
+    """Validate parsed config data; ``check`` also verifies levels and agent options."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: the config must be a mapping of fields, got {_kind(data)}")
+    try:
+        config = ExperimentConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_errors(source, err)) from None
+    if check:
+        problems = _check_levels(config, base_dir) + _check_agents(config)
+        if problems:
+            raise ConfigError(f"{source}: {len(problems)} problem(s)\n" + _bullets(problems))
+    return config
+
+
+def load_config(
+    path: str | Path, overrides: Iterable[tuple[str, Any]] = (), check: bool = True
+) -> ExperimentConfig:
+    """Read, override (dotted path, value) and validate a config file (or a shipped config's
+    name, see :func:`shipped_configs`)."""
+    path = resolve_config_path(path)
+    data = _read(path)
+    for dotted, value in overrides:
+        if not isinstance(data, dict):
+            break
+        set_path(data, dotted, value)
+    return parse_config(data, str(path), path.parent, check)
+
+
+def shipped_configs() -> dict[str, Path]:
+    """The configs shipped with the package: name (file stem) -> path."""
+    folder = resources.files("escagent.experiments").joinpath("configs")
+    return {
+        Path(str(p)).stem: Path(str(p))
+        for p in sorted(folder.iterdir(), key=lambda p: p.name)
+        if p.name.endswith((".yaml", ".yml", ".toml"))
+    }
+
+
+def resolve_config_path(path: str | Path) -> Path:
+    """A file path as given, else the shipped config of that name."""
+    p = Path(path)
+    if p.exists() or p.suffix:
+        return p
+    shipped = shipped_configs()
+    if str(path) in shipped:
+        return shipped[str(path)]
+    raise ConfigError(
+        f"{path}: no such file and no shipped config of that name; shipped: {', '.join(shipped)}"
+    )
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+def _check_levels(config: ExperimentConfig, base_dir: Path | None) -> list[str]:
+    from escagent.levels import LevelError, builtin_names, load_level
+
+    known = builtin_names()
+    problems = []
+    for i, name in enumerate(config.levels):
+        if name in known:
+            continue
+        candidate = Path(name) if base_dir is None or Path(name).is_absolute() else base_dir / name
+        if candidate.suffix == ".level" and candidate.is_file():
+            try:
+                load_level(candidate)
+            except LevelError as err:
+                problems.append(f"levels.{i}: {err}")
+            continue
+        problems.append(
+            f"levels.{i}: {name!r} is neither a built-in level nor a .level file; "
+            f"built-in: {', '.join(known)}"
+        )
+    if config.curriculum and len(config.levels) < 2:
+        problems.append("curriculum: a curriculum needs at least two levels")
+    return problems
+
+
+def resolve_factory(name: str) -> Any:
+    """The factory of a registry name or a ``module:Factory`` import path (``ValueError`` says
+    what is known)."""
+    from escagent.agents.base import AGENTS
+
+    target = AGENTS.get(name, name if ":" in name else None)
+    if target is None:
+        raise ValueError(f"unknown agent {name!r}; known: {', '.join(sorted(AGENTS))}")
+    module_name, _, attr = target.partition(":")
+    try:
+        return getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f"agent {name!r}: cannot import {target} ({err})") from None
+
+
+def factory_parameters(factory: Any) -> set[str] | None:
+    """Keyword options a factory takes (None: it takes any, ``**kwargs``)."""
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    return {p.name for p in params if p.kind is not inspect.Parameter.VAR_POSITIONAL}
+
+
+def applicable_axes(spec: AgentSpec, params: set[str] | None) -> list[str]:
+    """The axes that multiply this agent (see the module docstring)."""
+    candidates = list(spec.axes) if spec.axes is not None else list(AXIS_OPTIONS)
+    out = []
+    for axis in candidates:
+        first = AXIS_OPTIONS[axis][0]
+        if first in spec.options:
+            continue
+        if spec.axes is not None or (params is not None and first in params):
+            out.append(axis)
+    return out
+
+
+def _check_agents(config: ExperimentConfig) -> list[str]:
+    problems: list[str] = []
+    for i, spec in enumerate(config.agents):
+        where = f"agents.{i} ({spec.name})"
+        try:
+            params = factory_parameters(resolve_factory(spec.name))
+        except ValueError as err:
+            problems.append(f"agents.{i}.name: {err}")
+            continue
+        if params is None:
+            continue
+        for option in spec.options:
+            if option not in params:
+                problems.append(
+                    f"{where}.options.{option}: not an option of this agent; allowed: "
+                    + ", ".join(sorted(params))
+                )
+        for axis in applicable_axes(spec, params):
+            values = getattr(config.axes, axis)
+            needed = [AXIS_OPTIONS[axis][0]]
+            if axis == "models" and values and any(m.options for m in values):
+                needed.append("backend_options")
+            missing = [o for o in needed if o not in params]
+            if values is not None and missing:
+                problems.append(
+                    f"{where}.axes: axis {axis} sets option(s) {', '.join(missing)}, which this "
+                    f"agent does not take; allowed options: {', '.join(sorted(params))}"
+                )
+    if config.axes.models:
+        from escagent.backends.registry import discover
+
+        known = discover()
+        for i, m in enumerate(config.axes.models):
+            if m.backend not in known:
+                problems.append(
+                    f"axes.models.{i}.backend: unknown backend {m.backend!r}; known: "
+                    + ", ".join(sorted(known))
+                )
+    labels = [s.display for s in config.agents]
+    dupes = sorted({x for x in labels if labels.count(x) > 1})
+    if dupes:
+        problems.append(
+            f"agents: {', '.join(dupes)} listed more than once; give each entry its own label"
+        )
+    return problems
+
+
+# ----------------------------------------------------------------------------- error messages
+
+
+def _kind(value: Any) -> str:
+    return "nothing (an empty file)" if value is None else type(value).__name__
+
+
+def _bullets(lines: Iterable[str]) -> str:
+    return "\n".join(f"  - {line}" for line in lines)
+
+
+_FIELD = re.compile(r"[a-z_][a-z0-9_]*")
+
+
+def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The pydantic model that holds the field at ``loc`` (for listing allowed fields)."""
+    model: Any = ExperimentConfig
+    for part in loc:
+        if isinstance(part, int) or model is None:
+            continue
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        field = model.model_fields.get(str(part))
+        if field is None:
+            return None
+        model = _inner_model(field.annotation)
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+def _inner_model(annotation: Any) -> Any:
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType, list):
+        for arg in typing.get_args(annotation):
+            found = _inner_model(arg)
+            if found is not None:
+                return found
+        return None
+    return (
+        annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
+    )
+
+
+def _format_errors(source: str, err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        loc = tuple(p for p in e["loc"] if isinstance(p, int) or _FIELD.fullmatch(str(p)))
+        where = ".".join(str(p) for p in loc) or "(top level)"
+        message = e["msg"]
+        if e["type"] == "extra_forbidden":
+            holder = _model_at(loc[:-1])
+            if holder is not None:
+                message = "unknown field; allowed: " + ", ".join(holder.model_fields)
+        elif e["type"] == "missing":
+            message = "required field is missing"
+        lines.append(f"{where}: {message}")
+    unique = list(dict.fromkeys(lines))
+    return f"{source}: {len(unique)} problem(s)\n" + _bullets(unique)

@@ -1,0 +1,206 @@
+"""What a sweep worker process does: build agents, play cells, score and store the episodes.
+
+Workers write their own rows into the sweep database (SQLite in WAL mode takes the few concurrent
+writers a sweep has; each row is one transaction) and send the main process only short status
+messages, so a finished episode is on disk the moment it is done.
+
+An attempt *fails*, instead of giving an episode, when the agent raises, or when one of its LLM
+calls ended with an error kind listed in the config's ``failure_kinds`` (default: the backend
+failed or timed out, after the backend's own retries). A failure is stored with its kind and
+reason; the cell stays open for a resumed sweep. In a curriculum chain a failure stops the chain
+(later levels would run with an incomplete memory).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import sys
+import time
+import traceback
+from collections import OrderedDict
+from multiprocessing.queues import Queue
+from pathlib import Path
+from typing import Any
+
+from escagent.types import EpisodeRecord
+
+from .grid import Cell, resolve_options
+from .store import EpisodeStore, cell_row
+
+#: Agent options naming a file the agent keeps its memory in; snapshotted before each curriculum
+#: step so an interrupted step restarts from the memory it began with.
+MEMORY_FILE_OPTIONS = ("memory_db",)
+_AGENT_CACHE_SIZE = 8
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Ask Linux to SIGKILL this process when its parent dies (a ``kill -9`` of the sweep must not
+    leave workers running); elsewhere fall back to checking the parent pid between episodes."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def failure_of(record: EpisodeRecord, failure_kinds: set[str]) -> tuple[str, str] | None:
+    """(kind, reason) when an LLM call of the episode ended in one of ``failure_kinds``."""
+    for turn in record.turns:
+        call = turn.call
+        if call is not None and call.error_kind in failure_kinds:
+            return str(call.error_kind), f"turn {turn.index}: {call.error or call.error_kind}"
+    return None
+
+
+def episode_row(
+    cell: Cell, record: EpisodeRecord, attempt: int, worker: int | None = None
+) -> dict[str, Any]:
+    """The ``episodes`` row of a finished episode: the cell, its metrics and the whole record."""
+    from escagent.metrics import episode_metrics, thesis_score
+
+    metrics = episode_metrics(record, level=cell.level)
+    thesis = thesis_score(cell.level, record.actions)
+    return {
+        **cell_row(cell),
+        "completed": int(record.completed),
+        "interacted": int(metrics.interacted),
+        "interaction": json.dumps(metrics.interaction, sort_keys=True),
+        "thesis_completed": int(thesis.completed),
+        "thesis_interacted": int(thesis.interaction),
+        "steps": record.steps,
+        "llm_calls": record.llm_calls,
+        "input_tokens": record.input_tokens,
+        "output_tokens": record.output_tokens,
+        "seconds": record.seconds,
+        "error": record.error,
+        "attempt": attempt,
+        "worker": worker,
+        "finished_at": time.time(),
+        "record": record.model_dump_json(),
+    }
+
+
+# ----------------------------------------------------------------------------- memory snapshots
+
+
+def _memory_files(options: dict[str, Any]) -> list[Path]:
+    return [Path(str(options[k])) for k in MEMORY_FILE_OPTIONS if options.get(k)]
+
+
+def _remove_db(path: Path) -> None:
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        Path(str(path) + suffix).unlink(missing_ok=True)
+
+
+def prepare_memory(options: dict[str, Any], position: int) -> None:
+    """Before curriculum step ``position``: restore the memory as it was when this step was first
+    tried (an earlier attempt was interrupted), or snapshot it now."""
+    for path in _memory_files(options):
+        snap = Path(f"{path}.before-{position}")
+        absent = Path(f"{snap}.absent")
+        if snap.exists() or absent.exists():
+            _remove_db(path)
+            if snap.exists():
+                shutil.copyfile(snap, path)
+            continue
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.exists():
+            tmp = Path(f"{snap}.tmp")
+            with sqlite3.connect(str(path)) as src, sqlite3.connect(str(tmp)) as dst:
+                src.backup(dst)
+            tmp.replace(snap)
+        else:
+            absent.touch()
+
+
+# ----------------------------------------------------------------------------- playing cells
+
+
+class CellRunner:
+    """Builds (and caches) agents and plays cells in one process."""
+
+    def __init__(self, store: EpisodeStore, run_dir: str, failure_kinds: set[str], worker: int):
+        self.store = store
+        self.run_dir = run_dir
+        self.failure_kinds = failure_kinds
+        self.worker = worker
+        self._agents: OrderedDict[str, Any] = OrderedDict()
+
+    def agent(self, cell: Cell, options: dict[str, Any]) -> Any:
+        from .config import resolve_factory
+
+        key = json.dumps([cell.agent, options], sort_keys=True, default=str)
+        if key in self._agents:
+            self._agents.move_to_end(key)
+            return self._agents[key]
+        agent = resolve_factory(cell.agent)(**options)
+        self._agents[key] = agent
+        while len(self._agents) > _AGENT_CACHE_SIZE:
+            self._agents.popitem(last=False)
+        return agent
+
+    def play(self, cell: Cell, attempt: int) -> tuple[str, dict[str, Any]]:
+        """Play one cell and store the outcome: ("done", {...}) or ("failed", {...})."""
+        from escagent.backends import BackendUnavailable
+
+        options = resolve_options(cell.options, self.run_dir, cell.chain)
+        try:
+            if cell.position is not None:
+                prepare_memory(options, cell.position)
+            record = self.agent(cell, options).run(cell.level, seed=cell.seed)
+        except BackendUnavailable as err:
+            return self._fail(cell, "backend_unavailable", str(err))
+        except Exception as err:
+            tail = "".join(traceback.format_exception(err)[-3:]).strip()
+            return self._fail(cell, "exception", f"{type(err).__name__}: {err}\n{tail}")
+        failure = failure_of(record, self.failure_kinds)
+        if failure is not None:
+            return self._fail(cell, *failure)
+        row = episode_row(cell, record, attempt, self.worker)
+        inserted = self.store.add_episode(row)
+        return "done", {"completed": record.completed, "inserted": inserted}
+
+    def _fail(self, cell: Cell, kind: str, reason: str) -> tuple[str, dict[str, Any]]:
+        attempt = self.store.add_failure(cell, kind, reason)
+        return "failed", {"kind": kind, "reason": reason, "attempt": attempt}
+
+
+def worker_main(
+    worker: int,
+    parent_pid: int,
+    tasks: Queue[Any],
+    results: Queue[Any],
+    db_path: str,
+    run_dir: str,
+    failure_kinds: list[str],
+) -> None:
+    """Process entry point: take units from ``tasks`` until ``None``; report on ``results``."""
+    die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles Ctrl-C
+    store = EpisodeStore(db_path)
+    runner = CellRunner(store, run_dir, set(failure_kinds), worker)
+    try:
+        while True:
+            item = tasks.get()
+            if item is None:
+                break
+            unit_id, cells, attempts = item
+            for data in cells:
+                if os.getppid() != parent_pid:
+                    os._exit(1)
+                cell = Cell.from_json(data)
+                results.put(("begin", worker, unit_id, cell.key, {}))
+                status, info = runner.play(cell, attempts.get(cell.key, 1))
+                results.put((status, worker, unit_id, cell.key, info))
+                if status == "failed":
+                    break
+            results.put(("end", worker, unit_id, None, {}))
+    finally:
+        store.close()
+        sys.stdout.flush()
