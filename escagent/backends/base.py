@@ -14,9 +14,10 @@ must satisfy (or ``None`` for free text). It gets a :class:`Reply` back:
 ``complete`` never raises because of what a model said or how long it took. An empty reply,
 unparseable JSON, wrong types, a reply that fails validation, a timeout or a transient server error
 all come back as ``value=None`` with ``record.error_kind``/``record.error`` saying what went wrong,
-after at most ``options.retries`` further attempts. It raises :class:`BackendUnavailable` only
-when the backend cannot work at all here (package missing, server down, model not pulled, model
-file absent); the message says what to run.
+after at most ``options.retries`` further attempts (the record keeps the last attempt's text and
+error, the number of retries, and tokens and latency summed over all attempts). It raises
+:class:`BackendUnavailable` only when the backend cannot work at all here (package missing, server
+down, model not pulled, model file absent); the message says what to run.
 
 Writing a backend: subclass :class:`Backend`, set ``name``, set ``self.model`` in ``__init__`` and
 implement :meth:`Backend._generate` (messages, the JSON schema to constrain decoding with or
