@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any, Protocol
 
 from escagent import actor
@@ -19,8 +20,9 @@ from escagent.agents.base import TurnObserver
 from escagent.env import EscGridEnv
 from escagent.history import History
 from escagent.planner import Decision, Planner, PromptParts
+from escagent.planning.actions import BelievedWorld
 from escagent.reporting import Reporter
-from escagent.types import Budgets, EpisodeRecord, Event, PlannedStep, TurnRecord
+from escagent.types import Budgets, EpisodeRecord, Event, Moved, PlannedStep, TurnRecord
 
 
 class Compiler(Protocol):
@@ -32,10 +34,17 @@ class Compiler(Protocol):
 
 
 class LoopHooks:
-    """Extension points of the loop. The defaults give the plain feedback agent."""
+    """Extension points of the loop. The defaults give the plain feedback agent, whose believed
+    world (what the ``skills`` path planner may walk over) is what its world model says plus the
+    colours it has itself walked onto during this episode."""
 
-    def __init__(self, world_model: str = "") -> None:
+    def __init__(self, world_model: str = "", believed: BelievedWorld | None = None) -> None:
         self.world_model_text = world_model
+        self.base_belief = believed or BelievedWorld()
+        self.walked: set[str] = set()
+
+    def believed(self) -> BelievedWorld:
+        return replace(self.base_belief, passable=self.base_belief.passable | self.walked)
 
     def world_model(self) -> str:
         return self.world_model_text or "None given: find out what the colours do by trying."
@@ -50,6 +59,9 @@ class LoopHooks:
 
     def on_step(self, step: int, events: list[Event]) -> None:
         """See every executed step's events (the discovery agent verifies rules here)."""
+        for event in events:
+            if isinstance(event, Moved) and event.entered_colour is not None:
+                self.walked.add(event.entered_colour)
 
     def finish(self, record: EpisodeRecord) -> None:
         """Add agent-specific results to the finished record."""

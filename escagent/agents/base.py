@@ -38,6 +38,9 @@ class Agent(Protocol):
 AGENTS: dict[str, str] = {
     "random": "escagent.agents.random_agent:RandomAgent",
     "single-shot": "escagent.agents.single_shot:SingleShotAgent",
+    "feedback": "escagent.agents.feedback:FeedbackAgent",
+    "discovery": "escagent.agents.discovery:DiscoveryAgent",
+    "ppo": "escagent.rl.agent:PPOAgent",
 }
 
 

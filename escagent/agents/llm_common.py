@@ -1,0 +1,68 @@
+"""What the closed-loop LLM agents share: lazy backends, world-model conditions and beliefs."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from escagent.backends import DEFAULT_BACKEND, Backend
+from escagent.planning.actions import BelievedWorld
+
+#: World-model conditions of the prompt's world-model slot (the thesis' NLWM slot).
+NLWM_CHOICES = ("none", "gold")
+
+
+class LazyBackend:
+    """Builds the named backend on first use, so configuring an agent loads no model."""
+
+    def __init__(
+        self,
+        backend: str | Backend = DEFAULT_BACKEND,
+        model: str | None = None,
+        backend_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        self._spec = backend
+        self._backend: Backend | None = backend if isinstance(backend, Backend) else None
+        self.model = model
+        self.options = dict(backend_options or {})
+
+    def get(self) -> Backend:
+        if self._backend is None:
+            from escagent.backends import make_backend
+
+            options = dict(self.options)
+            if self.model is not None:
+                options["model"] = self.model
+            self._backend = make_backend(str(self._spec), **options)
+        return self._backend
+
+
+def gold_world_model(level_name: str) -> str:
+    """The thesis' gold NLWM for a level as sentences, or (for levels the thesis gave none) the
+    level's gold rules in escagent's rule vocabulary rendered as sentences."""
+    from escagent import prompts
+
+    statements = prompts.load_data("thesis/nlwm_gold.json")["levels"].get(
+        level_name.removesuffix("_rand")
+    )
+    if statements:
+        return "\n".join(f"- {text}" for text in statements.values())
+    from escagent.memory.gold import gold_text
+
+    return gold_text(level_name)
+
+
+def believed_from_rules(rules: Iterable[Any]) -> BelievedWorld:
+    """The skills planner's belief from world-model rules (memory :class:`Rule` objects): goal and
+    passable colours can be walked onto, pickup colours picked up, "opens" colours walked through
+    while carrying."""
+    kinds: dict[str, set[str]] = {"passable": set(), "goal": set(), "pickup": set(), "opens": set()}
+    for rule in rules:
+        kind = str(rule.kind)
+        if kind in kinds:
+            kinds[kind].add(rule.colour)
+    return BelievedWorld(
+        passable=frozenset(kinds["passable"] | kinds["goal"]),
+        pickup=frozenset(kinds["pickup"]),
+        opens=frozenset(kinds["opens"]),
+    )
