@@ -101,6 +101,7 @@ class DiscoveryHooks(LoopHooks):
             world_model_precision=score.precision,
             world_model_recall=score.recall,
             world_model=self.memory.world_model_text(),
+            world_model_rules=[r.text for r in self.memory.world_model_rules()],
             memory=self.memory.name,
             memory_db=str(self.memory.store.path),
         )

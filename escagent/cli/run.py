@@ -31,6 +31,10 @@ COMMON_PARAMETERS: dict[str, str] = {
     "--max-steps": "max_steps",
 }
 _NAME = re.compile(r"^--([a-z][a-z0-9-]*)$")
+#: Agents whose episodes are many planner turns: shown live, summarised with their budgets.
+CLOSED_LOOP_AGENTS = frozenset({"feedback", "discovery"})
+#: What memory agents add to the JSON summary.
+MEMORY_FIELDS = ("discoveries", "world_model_precision", "world_model_recall")
 
 
 class OptionError(ValueError):
@@ -268,6 +272,20 @@ def summary(record: Any, png: Path | None) -> dict[str, Any]:
     )
     data["invalid"] = [reason for turn in record.turns for reason in turn.invalid]
     data["png"] = str(png) if png is not None else None
+    if record.agent in CLOSED_LOOP_AGENTS:
+        data["turns"] = len(record.turns)
+        data["budgets"] = {
+            "limits": record.budgets,
+            "used": {
+                "env_steps": record.steps,
+                "llm_calls": record.llm_calls,
+                "tokens": record.input_tokens + record.output_tokens,
+            },
+            "stop_reason": record.extra.get("stop_reason"),
+        }
+    for key in MEMORY_FIELDS:
+        if key in record.extra:
+            data[key] = record.extra[key]
     return data
 
 
@@ -285,7 +303,7 @@ def print_human(record: Any, png: Path | None) -> None:
         typer.echo(f"backend {backend}, model {record.config.get('model')}")
     if record.plan:
         typer.echo(f"plan: {record.plan}")
-    for turn in record.turns:
+    for turn in record.turns if record.agent not in CLOSED_LOOP_AGENTS else []:
         if turn.requested:
             typer.echo(f"requested: {_actions_text(list(turn.requested))}")
         for reason in turn.invalid:
@@ -301,6 +319,119 @@ def print_human(record: Any, png: Path | None) -> None:
         typer.echo(f"error: {record.error}")
     if png is not None:
         typer.echo(f"saved {png}")
+
+
+class LiveTurns:
+    """Prints each planner turn as it ends: reasoning, requests, rejections, the reporter's text
+    and bars of the steps and calls used so far."""
+
+    def __init__(self, agent: Any) -> None:
+        budgets = getattr(agent, "budgets", None)
+        self.max_steps = int(getattr(budgets, "env_steps", 0) or 0)
+        self.max_calls = int(getattr(budgets, "llm_calls", 0) or 0)
+        self.steps = 0
+
+    def __call__(self, turn: Any) -> None:
+        from rich.console import Console
+
+        console = Console(stderr=False, highlight=False)
+        self.steps += len(turn.actions)
+        calls = turn.index + 1
+        console.rule(f"turn {calls}")
+        if turn.reasoning:
+            console.print(f"[bold]reasoning:[/] {_clip(turn.reasoning, 200)}")
+        console.print(f"[bold]asked:[/] {_clip(_items_text(turn.requested), 300)}")
+        for reason in turn.invalid:
+            console.print(f"[red]rejected:[/] {reason}")
+        console.print(f"[bold]executed:[/] {_actions_text(list(turn.actions), 60)}")
+        console.print(turn.report, markup=False)
+        console.print(
+            f"steps {_bar(self.steps, self.max_steps)} {self.steps}/{self.max_steps}   "
+            f"calls {_bar(calls, self.max_calls)} {calls}/{self.max_calls}",
+            markup=False,
+        )
+
+
+def _bar(used: int, limit: int, width: int = 20) -> str:
+    filled = round(width * min(used, limit) / limit) if limit else 0
+    return "[" + "#" * filled + "." * (width - filled) + "]"
+
+
+def _clip(text: str, limit: int) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _items_text(items: list[Any]) -> str:
+    from escagent.planning.actions import Skill, describe_item
+
+    out = []
+    for item in items:
+        out.append(
+            describe_item(Skill.model_validate(item)) if isinstance(item, dict) else str(item)
+        )
+    return ", ".join(out) or "(nothing)"
+
+
+def print_summary_table(record: Any) -> None:
+    """The closed-loop episode at a glance."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{record.agent} on {record.level}", show_header=False)
+    table.add_column("what", style="bold")
+    table.add_column("value")
+    limits = record.budgets
+    rows = [
+        ("goal reached", "yes" if record.completed else "no"),
+        ("stopped because", str(record.extra.get("stop_reason", ""))),
+        ("turns", str(len(record.turns))),
+        ("environment steps", f"{record.steps} of {limits.get('env_steps', '?')}"),
+        ("LLM calls", f"{record.llm_calls} of {limits.get('llm_calls', '?')}"),
+        ("tokens in / out", f"{record.input_tokens} / {record.output_tokens}"),
+        ("rejected items", str(sum(len(t.invalid) for t in record.turns))),
+        ("seconds", f"{record.seconds:.1f}"),
+    ]
+    for key in MEMORY_FIELDS:
+        if key in record.extra:
+            value = record.extra[key]
+            text = ", ".join(value) or "none" if isinstance(value, list) else _fmt(value)
+            rows.append((key.replace("_", " "), text))
+    for what, value in rows:
+        table.add_row(what, value)
+    Console().print(table)
+
+
+def _fmt(value: Any) -> str:
+    return "n/a" if value is None else f"{value:.2f}" if isinstance(value, float) else str(value)
+
+
+def print_world_model(record: Any, level: str) -> None:
+    """The discovered world model beside the level's gold rules."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from escagent.memory import gold_rules, parse_rule
+
+    memory_rules = {parse_rule(line) for line in record.extra.get("world_model_rules", [])}
+    table = Table(title=f"world model after this episode vs gold rules of {record.level}")
+    table.add_column("gold rule")
+    table.add_column("in the world model?")
+    for rule in gold_rules(level):
+        table.add_row(rule.sentence, "[green]yes[/]" if rule in memory_rules else "[red]no[/]")
+    console = Console()
+    console.print(table)
+    console.print(f"[bold]discovered world model (memory {record.extra.get('memory')}):[/]")
+    console.print(record.extra["world_model"] or "(empty)", markup=False)
+
+
+def save_episode(record: Any, level: str, folder: Path) -> list[Path]:
+    """Write the full record and a GIF of the episode into ``folder``."""
+    from escagent.media import save_gif
+
+    folder.mkdir(parents=True, exist_ok=True)
+    record_path = folder / "record.json"
+    record_path.write_text(record.model_dump_json(indent=2), encoding="utf-8")
+    return [record_path, save_gif(record, folder / "episode.gif", level)]
 
 
 # ----------------------------------------------------------------------------- command
@@ -326,6 +457,9 @@ def run(
     no_png: bool = typer.Option(False, "--no-png", help="Do not save a picture."),
     record_file: Path | None = typer.Option(
         None, "--record", help="Also write the full episode record (every call) as JSON here."
+    ),
+    save: Path | None = typer.Option(
+        None, "--save", help="Save the episode in this folder: record.json and episode.gif."
     ),
     agent_options: bool = typer.Option(
         False, "--agent-options", help="List the chosen agent's own options and exit."
@@ -356,9 +490,10 @@ def run(
             instance = factory(**options)
         except TypeError as err:  # e.g. a required option missing
             raise OptionError(f"agent {agent!r}: {err}") from None
+        live = None if as_json or agent not in CLOSED_LOOP_AGENTS else LiveTurns(instance)
         if not as_json:
             typer.echo(f"running {agent} on {level} ...", err=True)
-        record = instance.run(level, seed=seed)
+        record = instance.run(level, seed=seed, observer=live)
         picture = None
         if not no_png:
             target = png or Path("out") / f"run-{agent}-{Path(level).stem}.png"
@@ -372,9 +507,16 @@ def run(
     if record_file is not None:
         record_file.parent.mkdir(parents=True, exist_ok=True)
         record_file.write_text(record.model_dump_json(indent=2), encoding="utf-8")
+    saved = save_episode(record, level, save) if save is not None else []
     if as_json:
         typer.echo(json.dumps(summary(record, picture)))
     else:
         print_human(record, picture)
+        if record.agent in CLOSED_LOOP_AGENTS:
+            print_summary_table(record)
+        if "world_model" in record.extra:
+            print_world_model(record, level)
         if record_file is not None:
             typer.echo(f"record written to {record_file}")
+        for path in saved:
+            typer.echo(f"saved {path}")

@@ -1,0 +1,131 @@
+"""`escagent run` for the closed-loop agents: live turns, the summary table, --json, --save."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from escagent.cli import app
+
+GO_TO_GOAL = json.dumps([{"actions": [{"skill": "go_to", "x": 19, "y": 8}]}])
+BLOCKED_THEN_GOAL = json.dumps(
+    [
+        {"reasoning": "up", "actions": [{"skill": "step", "direction": "up", "n": 12}]},
+        {"actions": [{"skill": "go_to", "x": 19, "y": 8}]},
+    ]
+)
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(app, ["run", *args], catch_exceptions=False)
+
+
+def test_feedback_json_summary_has_turns_and_budgets(tmp_path: Path) -> None:
+    result = invoke(
+        "--agent",
+        "feedback",
+        "--level",
+        "lvl_1",
+        "--backend",
+        "scripted",
+        "--backend-opt",
+        f"replies={BLOCKED_THEN_GOAL}",
+        "--json",
+        "--png",
+        str(tmp_path / "final.png"),
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output.strip().splitlines()[-1])
+    assert data["completed"] and data["agent"] == "feedback" and data["turns"] == 2
+    assert set(data["actions"]) <= {0, 1, 2}
+    assert data["budgets"]["used"]["llm_calls"] == 2
+    assert data["budgets"]["limits"]["env_steps"] == 300
+    assert (tmp_path / "final.png").is_file()
+
+
+def test_feedback_live_view_and_saved_episode(tmp_path: Path) -> None:
+    result = invoke(
+        "--agent",
+        "feedback",
+        "--level",
+        "lvl_1",
+        "--backend",
+        "scripted",
+        "--backend-opt",
+        f"replies={BLOCKED_THEN_GOAL}",
+        "--no-png",
+        "--save",
+        str(tmp_path / "ep"),
+    )
+    assert result.exit_code == 0, result.output
+    out = result.output
+    assert "turn 1" in out and "turn 2" in out
+    assert "reasoning: up" in out and "asked: step(direction=up, n=12)" in out
+    assert "edge" in out  # the reporter said what blocked the agent
+    assert "calls [#" + "." * 19 + "] 1/30" in out  # drawn against the call budget
+    assert "goal reached" in out and "stopped because" in out
+    record = json.loads((tmp_path / "ep" / "record.json").read_text())
+    assert record["completed"] and len(record["turns"]) == 2
+    gif = (tmp_path / "ep" / "episode.gif").read_bytes()
+    assert gif[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_discovery_json_adds_world_model_fields(tmp_path: Path) -> None:
+    result = invoke(
+        "--agent",
+        "discovery",
+        "--level",
+        "lvl_1",
+        "--backend",
+        "scripted",
+        "--backend-opt",
+        f"replies={GO_TO_GOAL}",
+        "--memory-db",
+        str(tmp_path / "m.db"),
+        "--memory",
+        "cli",
+        "--json",
+        "--no-png",
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output.strip().splitlines()[-1])
+    assert data["discoveries"] == ["goal(green)"]
+    assert data["world_model_precision"] == 1.0 and data["world_model_recall"] == 0.5
+
+
+def test_discovery_prints_world_model_beside_gold(tmp_path: Path) -> None:
+    result = invoke(
+        "--agent",
+        "discovery",
+        "--level",
+        "lvl_1",
+        "--backend",
+        "scripted",
+        "--backend-opt",
+        f"replies={GO_TO_GOAL}",
+        "--memory-db",
+        str(tmp_path / "m.db"),
+        "--no-png",
+    )
+    assert result.exit_code == 0, result.output
+    assert "gold rules of lvl_1" in result.output
+    assert "The agent can walk onto brown cells and through them." in result.output
+    assert "discovered world model" in result.output
+
+
+def test_unknown_interface_is_a_clear_error() -> None:
+    result = invoke(
+        "--agent",
+        "feedback",
+        "--level",
+        "lvl_1",
+        "--actions",
+        "teleport",
+        "--backend",
+        "scripted",
+        "--no-png",
+    )
+    assert result.exit_code == 2
+    assert "unknown action interface 'teleport'" in result.output
