@@ -113,6 +113,8 @@ class DiscoveryAgent(FeedbackAgent):
     Args (beyond :class:`~escagent.agents.feedback.FeedbackAgent`'s):
         memory_db: the SQLite file (default: ``memory.db`` in the user's data folder).
         memory: the named memory (namespace) to read and write.
+        start_from: ``NAME`` or ``NAME@VERSION``: when ``memory`` is still empty, start it from
+            that memory's world model (now, or as it was at that version).
         explore_steps: environment steps the agent may spend testing before it is told to exploit.
     """
 
@@ -122,6 +124,7 @@ class DiscoveryAgent(FeedbackAgent):
         self,
         memory_db: str | None = None,
         memory: str = "default",
+        start_from: str | None = None,
         explore_steps: int = 120,
         actions: str = "skills",
         report: str = "colours",
@@ -159,6 +162,7 @@ class DiscoveryAgent(FeedbackAgent):
         )
         self.memory_db = memory_db
         self.memory_name = memory
+        self.start_from = start_from
         self.explore_steps = explore_steps
 
     def extra_instructions(self) -> str:
@@ -167,5 +171,15 @@ class DiscoveryAgent(FeedbackAgent):
     def hooks(self, env: EscGridEnv) -> LoopHooks:
         run_id = uuid.uuid4().hex[:12]
         memory = Memory.open(self.memory_db, self.memory_name, run_id=run_id, level=env.level.name)
+        if self.start_from and not memory.rules():
+            source, _, version = self.start_from.partition("@")
+            memory = Memory.fork(
+                memory.store,
+                source,
+                self.memory_name,
+                int(version) if version else None,
+                run_id=run_id,
+                level=env.level.name,
+            )
         memory.start_episode(env.level)
         return DiscoveryHooks(memory, env, self.explore_steps)

@@ -25,7 +25,13 @@ from escagent.reporting.terms import check_mode
 from escagent.types import Budgets, EpisodeRecord
 
 from .base import TurnObserver
-from .llm_common import NLWM_CHOICES, LazyBackend, believed_from_rules, gold_world_model
+from .llm_common import (
+    LazyBackend,
+    believed_from_rules,
+    check_nlwm,
+    gold_world_model,
+    memory_world_model,
+)
 
 
 class FeedbackAgent:
@@ -33,7 +39,8 @@ class FeedbackAgent:
 
     Args:
         actions: the action interface, ``lrf``, ``udlr`` or ``skills``.
-        nlwm: ``none`` or ``gold`` (the thesis' NLWM for the level, in the world-model slot).
+        nlwm: the world-model slot: ``none``, ``gold`` (the thesis' NLWM for the level) or
+            ``memory:NAME[@VERSION]`` (a discovered or transferred world model, read only).
         report: ``colours`` (default) or ``names`` (reveals object names; an ablation).
         backend, model, backend_options: the LLM (default: the embedded model).
         env_steps, llm_calls, tokens, chunk: the budgets (see :class:`~escagent.types.Budgets`).
@@ -63,10 +70,8 @@ class FeedbackAgent:
         max_steps: int | None = None,
         random_goal: bool = True,
     ) -> None:
-        if nlwm not in NLWM_CHOICES:
-            raise ValueError(f"nlwm must be one of {', '.join(NLWM_CHOICES)}, got {nlwm!r}")
         self.interface = get_interface(actions)
-        self.nlwm = nlwm
+        self.nlwm = check_nlwm(nlwm)
         self.report_mode = check_mode(report)  # fails now rather than mid-episode
         self.backend = LazyBackend(backend, model, backend_options)
         self.budgets = Budgets(env_steps=env_steps, llm_calls=llm_calls, tokens=tokens, chunk=chunk)
@@ -79,12 +84,17 @@ class FeedbackAgent:
 
     def hooks(self, env: EscGridEnv) -> LoopHooks:
         """The loop's extension points for this agent (the discovery agent overrides this)."""
-        if self.nlwm != "gold":
+        if self.nlwm == "none":
             return LoopHooks()
-        from escagent.memory.gold import gold_rules
+        if self.nlwm == "gold":
+            from escagent.memory.gold import gold_rules
 
-        believed = believed_from_rules(gold_rules(env.level))
-        return LoopHooks(gold_world_model(env.level.name), believed)
+            believed = believed_from_rules(gold_rules(env.level))
+            return LoopHooks(gold_world_model(env.level.name), believed)
+        from escagent.memory import render_text
+
+        rules = memory_world_model(self.nlwm)
+        return LoopHooks(render_text(rules), believed_from_rules(rules))
 
     def extra_instructions(self) -> str:
         return ""

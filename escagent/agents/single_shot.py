@@ -99,8 +99,8 @@ class SingleShotAgent:
         max_steps: int | None = None,
         random_goal: bool = True,
     ) -> None:
-        if isinstance(nlwm, str) and nlwm not in prompting.NLWM_CHOICES:
-            raise ValueError(f"nlwm must be none, gold or a mapping, got {nlwm!r}")
+        if isinstance(nlwm, str) and not prompting.is_nlwm_choice(nlwm):
+            raise ValueError(f"nlwm must be none, gold, memory:NAME or a mapping, got {nlwm!r}")
         if prompt not in prompting.PROMPT_CHOICES:
             raise ValueError(f"prompt must be base or cot, got {prompt!r}")
         if encoding not in prompting.ENCODING_CHOICES:

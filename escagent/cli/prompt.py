@@ -31,7 +31,7 @@ def show(
     from escagent.thesis import prompting
 
     choices = {
-        "nlwm": (nlwm, prompting.NLWM_CHOICES),
+        "nlwm": (nlwm if not prompting.is_nlwm_choice(nlwm) else "none", prompting.NLWM_CHOICES),
         "prompt": (prompt, prompting.PROMPT_CHOICES),
         "encoding": (encoding, prompting.ENCODING_CHOICES),
     }

@@ -25,7 +25,14 @@ from .encoding import GridState, encode
 NlwmChoice = Literal["none", "gold"]
 PromptChoice = Literal["base", "cot"]
 EncodingChoice = Literal["matrix", "text"]
-NLWM_CHOICES: tuple[str, ...] = ("none", "gold")
+NLWM_CHOICES: tuple[str, ...] = ("none", "gold", "memory:NAME[@VERSION]")
+
+
+def is_nlwm_choice(value: str) -> bool:
+    """``none``, ``gold``, or ``memory:NAME[@VERSION]`` (a discovered world model in the slot)."""
+    return value in ("none", "gold") or (value.startswith("memory:") and len(value) > 7)
+
+
 PROMPT_CHOICES: tuple[str, ...] = ("base", "cot")
 ENCODING_CHOICES: tuple[str, ...] = ("matrix", "text")
 
@@ -73,7 +80,14 @@ def resolve_nlwm(nlwm: str | Mapping[str, str], level: str) -> dict[str, str] | 
         return None
     if nlwm == "gold":
         return gold_nlwm(level)
-    raise ValueError(f"unknown nlwm {nlwm!r}; choose none, gold or a colour -> statement mapping")
+    if nlwm.startswith("memory:"):  # a discovered or transferred world model, same slot
+        from escagent.agents.llm_common import memory_nlwm_statements
+
+        return memory_nlwm_statements(nlwm) or None
+    raise ValueError(
+        f"unknown nlwm {nlwm!r}; choose none, gold, memory:NAME[@VERSION] or a colour -> "
+        "statement mapping"
+    )
 
 
 def user_prompt(

@@ -179,7 +179,7 @@ def test_hostile_text_stays_json_writable() -> None:
 
 
 def test_bad_configuration_is_a_clear_error() -> None:
-    with pytest.raises(ValueError, match="nlwm must be none, gold or a mapping"):
+    with pytest.raises(ValueError, match="nlwm must be none, gold, memory:NAME or a mapping"):
         SingleShotAgent(backend=ScriptedBackend([]), nlwm="learned")
     with pytest.raises(ValueError, match="encoding must be matrix or text"):
         SingleShotAgent(backend=ScriptedBackend([]), encoding="pixels")  # type: ignore[arg-type]
