@@ -91,7 +91,10 @@ class _View:
         return 0 <= x < self.width and 0 <= y < self.height
 
     def passable(self, x: int, y: int) -> bool:
-        return self.believed.enterable(self.colour(x, y), self.carrying)
+        """Cells a path may cross: believed enterable, and never the goal (stepping onto it ends
+        the episode, so only a skill that targets it may enter it)."""
+        colour = self.colour(x, y)
+        return colour != GOAL_COLOUR and self.believed.enterable(colour, self.carrying)
 
     def emit(
         self,
@@ -304,9 +307,20 @@ def get_interface(name: str) -> ActionInterface:
         ) from None
 
 
+#: The arguments each skill uses (others in a reply are ignored, and not shown back).
+SKILL_ARGUMENTS: dict[str, tuple[str, ...]] = {
+    "go_to": ("x", "y"),
+    "probe": ("x", "y"),
+    "step": ("direction", "n"),
+    "face": ("direction",),
+    "push": ("direction", "n"),
+}
+
+
 def describe_item(item: Any) -> str:
     """A short text of a requested item for feedback and records."""
     if isinstance(item, Skill):
-        args = [f"{k}={v}" for k, v in item.model_dump(exclude_none=True).items() if k != "skill"]
+        values = item.model_dump()
+        args = [f"{k}={values[k]}" for k in SKILL_ARGUMENTS[item.skill] if values[k] is not None]
         return f"{item.skill}({', '.join(args)})"
     return repr(item)

@@ -60,7 +60,8 @@ def plan_path(
         x, y, d = pose
         dx, dy = DIRECTION_VECTORS[d]
         nx, ny = x + dx, y + dy
-        steps: list[tuple[Pose, int]] = [((x, y, (d - 1) % 4), 0), ((x, y, (d + 1) % 4), 1)]
+        # right before left: a half turn comes out as right, right (the thesis' convention)
+        steps: list[tuple[Pose, int]] = [((x, y, (d + 1) % 4), 1), ((x, y, (d - 1) % 4), 0)]
         inside = 0 <= nx < width and 0 <= ny < height
         if inside and (passable(nx, ny) or (enter_last and (nx, ny) in goals)):
             steps.append(((nx, ny, d), 2))
