@@ -38,7 +38,7 @@ def test_lrf_and_udlr_compile() -> None:
 
 
 def test_go_to_plans_over_the_believed_world_only() -> None:
-    # lvl_1: the agent at (5,8) inside a brown ring; brown is unknown, so (2,8) outside is unreachable
+    # lvl_1: the agent at (5,8) is inside a brown ring; brown is unknown, (2,8) is unreachable
     actions, invalid = actions_of("skills", [Skill(skill="go_to", x=2, y=8)])
     assert actions == [] and "cannot plan it" in invalid[0]
     # believing brown passable, the path crosses the ring at (3,8)
@@ -48,7 +48,7 @@ def test_go_to_plans_over_the_believed_world_only() -> None:
 
 
 def test_go_to_refuses_an_unknown_target_and_probe_enters_it() -> None:
-    actions, invalid = actions_of("skills", [Skill(skill="go_to", x=3, y=8)])
+    _, invalid = actions_of("skills", [Skill(skill="go_to", x=3, y=8)])
     assert "(3,8) is brown, which the world model does not say is passable; use probe" in invalid[0]
     steps, invalid = get_interface("skills").compile(
         [Skill(skill="probe", x=3, y=8)], env_of("lvl_1")
