@@ -37,6 +37,7 @@ class Agent(Protocol):
 #: name -> "module:factory". A factory takes keyword options and returns an :class:`Agent`.
 AGENTS: dict[str, str] = {
     "random": "escagent.agents.random_agent:RandomAgent",
+    "oracle": "escagent.agents.oracle:OracleAgent",
     "single-shot": "escagent.agents.single_shot:SingleShotAgent",
     "feedback": "escagent.agents.feedback:FeedbackAgent",
     "discovery": "escagent.agents.discovery:DiscoveryAgent",

@@ -1,1 +1,2 @@
-"""Search over EscGridEnv: the exact oracle, path planning over believed worlds, skill compilation."""
+"""Search over EscGridEnv: the exact simulator and oracle, path planning over believed worlds,
+and the action interfaces (lrf, udlr, skills) with skill compilation."""

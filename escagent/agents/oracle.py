@@ -1,0 +1,101 @@
+"""``oracle``: the shortest plan over the true dynamics, executed in the real environment.
+
+It sees everything (the full state, the rules) and plans once with
+:func:`escagent.planning.oracle.solve`; its step count is the denominator of every steps/optimal
+figure. The record's ``extra`` says whether the plan is proven optimal (``oracle_optimal``), the
+proven lower bound and the search time, so a report never passes an upper bound off as the optimum.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from escagent.env import make
+from escagent.levels import Level
+from escagent.planning.oracle import DEFAULT_BEAM, DEFAULT_MAX_CONFIGS, solve
+from escagent.planning.simulator import from_env
+from escagent.types import EpisodeRecord, TurnRecord
+
+from .base import TurnObserver
+
+
+class OracleAgent:
+    """Plans a shortest action sequence with full knowledge, then plays it.
+
+    Args:
+        max_steps: the environment's step limit (default: the level's); the plan must fit in it.
+        max_configs: the exact search's budget (see :func:`escagent.planning.oracle.solve`).
+        beam: the width of the fallback beam search past that budget.
+    """
+
+    name = "oracle"
+
+    def __init__(
+        self,
+        max_steps: int | None = None,
+        max_configs: int = DEFAULT_MAX_CONFIGS,
+        beam: int = DEFAULT_BEAM,
+    ) -> None:
+        if max_configs < 1 or beam < 1:
+            raise ValueError("max_configs and beam must be at least 1")
+        self.max_steps = max_steps
+        self.max_configs = max_configs
+        self.beam = beam
+
+    def run(
+        self,
+        level: str | Path | Level,
+        seed: int | None = None,
+        observer: TurnObserver | None = None,
+    ) -> EpisodeRecord:
+        started = time.perf_counter()
+        env = make(level, max_steps=self.max_steps)
+        env.reset(seed=seed)
+        world, state = from_env(env)
+        plan = solve(world, state, max_configs=self.max_configs, beam=self.beam)
+        executed: list[int] = []
+        events: list[dict[str, object]] = []
+        completed = False
+        for action in plan.actions or []:
+            _, _, terminated, truncated, info = env.step(action)
+            executed.append(action)
+            events.extend(e.to_dict() for e in info["events"])
+            if terminated or truncated:
+                completed = bool(terminated)
+                break
+        error = None
+        if plan.actions is None:
+            error = f"the oracle found no plan: {plan.reason}"
+        elif not completed:  # the simulator and the environment disagree: a bug, say so loudly
+            error = "the oracle's plan did not reach the goal in the environment"
+        turn = TurnRecord(
+            index=0,
+            requested=list(plan.actions or []),
+            actions=executed,
+            events=events,
+            report=plan.reason,
+        )
+        if observer is not None:
+            observer(turn)
+        return EpisodeRecord(
+            level=env.level.name,
+            agent=self.name,
+            seed=seed,
+            completed=completed,
+            steps=len(executed),
+            actions=executed,
+            plan=f"oracle plan of {plan.steps} steps" if plan.solved else "",
+            seconds=time.perf_counter() - started,
+            turns=[turn],
+            budgets={"max_steps": env.max_steps},
+            config={"max_configs": self.max_configs, "beam": self.beam},
+            error=error,
+            extra={
+                "oracle_optimal": plan.optimal and plan.solved,
+                "oracle_lower_bound": plan.lower_bound,
+                "oracle_search_seconds": round(plan.seconds, 4),
+                "oracle_configurations": plan.configurations,
+                "oracle_reason": plan.reason,
+            },
+        )
