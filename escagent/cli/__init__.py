@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "backends",
     "sweep",
     "report",
+    "rl",
     "memory",
 )
 

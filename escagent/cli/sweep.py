@@ -40,7 +40,7 @@ def _list_configs() -> None:
             config = load_config(path)
             size, description = str(len(expand(config))), config.description
         except Exception as err:  # a config whose agents have not landed yet still lists
-            size, description = "?", f"(not runnable here: {str(err).splitlines()[-1].strip()})"
+            size, description = "?", f"(not runnable here: {str(err).splitlines()[-1].strip(' -')})"
         table.add_row(name, size, description)
     Console().print(table)
 

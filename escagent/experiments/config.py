@@ -24,8 +24,9 @@ level and seed, ``single-shot`` once per level, seed, model, prompt, encoding an
 
 ``curriculum: true`` runs the levels in the given order as one chain per agent, condition and seed
 (carrying the agent's memory); string options may then use ``{run_dir}`` (the folder of the sweep
-database) and ``{chain}`` (a stable id of the chain), e.g.
-``memory_db: "{run_dir}/memory/{chain}.sqlite"``.
+database), ``{chain}`` (a stable id of the chain) and ``{key}`` (the episode's key), e.g.
+``memory_db: "{run_dir}/memory/{chain}.sqlite"``. Outside a curriculum ``{chain}`` is the episode's
+key, so every episode gets its own memory.
 
 Every problem is reported as :class:`ConfigError` naming the file, the field and what is allowed.
 """
@@ -39,6 +40,7 @@ import tomllib
 import types
 import typing
 from collections.abc import Iterable
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -47,7 +49,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 #: Placeholders a string option may contain (replaced by the runner).
-PLACEHOLDERS = ("{run_dir}", "{chain}")
+PLACEHOLDERS = ("{run_dir}", "{chain}", "{key}")
 AxisName = Literal["models", "prompts", "encodings", "world_models"]
 #: axis -> the agent options it sets (the first one decides whether the axis applies).
 AXIS_OPTIONS: dict[str, tuple[str, ...]] = {
@@ -319,26 +321,37 @@ def resolve_factory(name: str) -> Any:
         raise ValueError(f"agent {name!r}: cannot import {target} ({err})") from None
 
 
-def factory_parameters(factory: Any) -> set[str] | None:
-    """Keyword options a factory takes (None: it takes any, ``**kwargs``)."""
+@dataclass(frozen=True)
+class FactoryParameters:
+    """The keyword options a factory names, and whether it takes any others (``**kwargs``)."""
+
+    named: frozenset[str]
+    open: bool
+
+    def accepts(self, option: str) -> bool:
+        return self.open or option in self.named
+
+
+def factory_parameters(factory: Any) -> FactoryParameters:
+    """The options of an agent factory (from its signature)."""
     try:
-        params = inspect.signature(factory).parameters.values()
+        params = list(inspect.signature(factory).parameters.values())
     except (TypeError, ValueError):
-        return None
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
-        return None
-    return {p.name for p in params if p.kind is not inspect.Parameter.VAR_POSITIONAL}
+        return FactoryParameters(frozenset(), True)
+    named = frozenset(p.name for p in params if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD))
+    return FactoryParameters(named, any(p.kind is p.VAR_KEYWORD for p in params))
 
 
-def applicable_axes(spec: AgentSpec, params: set[str] | None) -> list[str]:
-    """The axes that multiply this agent (see the module docstring)."""
+def applicable_axes(spec: AgentSpec, params: FactoryParameters) -> list[str]:
+    """The axes that multiply this agent (see the module docstring): those listed in the spec's
+    ``axes``, else those whose option the factory names, minus options fixed in ``options``."""
     candidates = list(spec.axes) if spec.axes is not None else list(AXIS_OPTIONS)
     out = []
     for axis in candidates:
         first = AXIS_OPTIONS[axis][0]
         if first in spec.options:
             continue
-        if spec.axes is not None or (params is not None and first in params):
+        if spec.axes is not None or first in params.named:
             out.append(axis)
     return out
 
@@ -352,24 +365,24 @@ def _check_agents(config: ExperimentConfig) -> list[str]:
         except ValueError as err:
             problems.append(f"agents.{i}.name: {err}")
             continue
-        if params is None:
-            continue
+        allowed = ", ".join(sorted(params.named)) + (
+            " (and more: it takes **options)" if params.open else ""
+        )
         for option in spec.options:
-            if option not in params:
+            if not params.accepts(option):
                 problems.append(
-                    f"{where}.options.{option}: not an option of this agent; allowed: "
-                    + ", ".join(sorted(params))
+                    f"{where}.options.{option}: not an option of this agent; allowed: {allowed}"
                 )
         for axis in applicable_axes(spec, params):
             values = getattr(config.axes, axis)
             needed = [AXIS_OPTIONS[axis][0]]
             if axis == "models" and values and any(m.options for m in values):
                 needed.append("backend_options")
-            missing = [o for o in needed if o not in params]
+            missing = [o for o in needed if not params.accepts(o)]
             if values is not None and missing:
                 problems.append(
                     f"{where}.axes: axis {axis} sets option(s) {', '.join(missing)}, which this "
-                    f"agent does not take; allowed options: {', '.join(sorted(params))}"
+                    f"agent does not take; allowed options: {allowed}"
                 )
     if config.axes.models:
         from escagent.backends.registry import discover

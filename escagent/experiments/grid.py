@@ -1,10 +1,10 @@
 """Grid expansion: an :class:`ExperimentConfig` becomes the list of episodes (cells) it asks for.
 
 Each cell has a stable key, a hash of what defines the episode: the experiment name, the agent
-(registry name and label), its resolved ``make_agent`` options, the level, the seed and, in a
-curriculum, the position in the chain. The same config therefore expands to the same keys in every
-run and on every machine, which is what makes a sweep resumable; changing any option, level or
-seed makes a new cell, renaming the experiment makes all cells new.
+(registry name and label), its resolved ``make_agent`` options, the model label, the level, the
+seed and, in a curriculum, the position in the chain. The same config therefore expands to the
+same keys in every run and on every machine, which is what makes a sweep resumable; changing any
+option, level or seed makes a new cell, renaming the experiment makes all cells new.
 
 Cells are grouped into *units*, what one worker runs in one go: a single cell, or, in a
 curriculum, the whole chain of levels for one agent, condition and seed, in order.
@@ -86,11 +86,13 @@ def cell_key(
     level: str,
     seed: int,
     position: int | None,
+    model_label: str | None = None,
 ) -> str:
     """The stable key of one episode (see the module docstring)."""
     return stable_hash(
         {
             "experiment": experiment,
+            "model_label": model_label,
             "agent": agent,
             "label": label,
             "options": options,
@@ -164,6 +166,7 @@ def expand(config: ExperimentConfig) -> list[Cell]:
                             "options": options,
                             "seed": seed,
                             "levels": config.levels,
+                            "model_label": model_label,
                         },
                         12,
                     )
@@ -172,7 +175,9 @@ def expand(config: ExperimentConfig) -> list[Cell]:
                 )
                 for position, level in enumerate(config.levels):
                     pos = position if config.curriculum else None
-                    key = cell_key(config.name, spec.name, spec.display, options, level, seed, pos)
+                    key = cell_key(
+                        config.name, spec.name, spec.display, options, level, seed, pos, model_label
+                    )
                     cells.append(
                         Cell(
                             experiment=config.name,
@@ -188,8 +193,10 @@ def expand(config: ExperimentConfig) -> list[Cell]:
                         )
                     )
     keys = [c.key for c in cells]
-    if len(set(keys)) != len(keys):  # only possible with a level listed twice outside a curriculum
-        raise ValueError("the grid has duplicate episodes: list every level once")
+    if len(set(keys)) != len(keys):
+        raise ValueError(
+            "the grid lists the same episode twice: list every level, seed and model once"
+        )
     return cells
 
 
@@ -208,9 +215,12 @@ def units(cells: list[Cell]) -> list[list[Cell]]:
     return out
 
 
-def resolve_options(options: dict[str, Any], run_dir: str, chain: str | None) -> dict[str, Any]:
-    """Options with the ``{run_dir}`` / ``{chain}`` placeholders of string values filled in."""
-    values = {"{run_dir}": run_dir, "{chain}": chain or "nochain"}
+def resolve_options(
+    options: dict[str, Any], run_dir: str, chain: str | None, key: str = ""
+) -> dict[str, Any]:
+    """Options with the ``{run_dir}`` / ``{chain}`` / ``{key}`` placeholders of string values
+    filled in (``{chain}`` outside a curriculum is the cell's own key)."""
+    values = {"{run_dir}": run_dir, "{chain}": chain or key, "{key}": key}
 
     def fill(value: Any) -> Any:
         if isinstance(value, str) and any(p in value for p in PLACEHOLDERS):

@@ -149,7 +149,7 @@ class CellRunner:
         """Play one cell and store the outcome: ("done", {...}) or ("failed", {...})."""
         from escagent.backends import BackendUnavailable
 
-        options = resolve_options(cell.options, self.run_dir, cell.chain)
+        options = resolve_options(cell.options, self.run_dir, cell.chain, cell.key)
         try:
             if cell.position is not None:
                 prepare_memory(options, cell.position)

@@ -72,6 +72,8 @@ def episode_gif(episode: Episode, path: Path, max_frames: int = 60) -> Path:
     indices = frame_indices(len(episode.actions) + 1, max_frames)
     _, frames = replay(episode, indices)
     path.parent.mkdir(parents=True, exist_ok=True)
+    if len(frames) == 1:  # no action was executed: still a (still) animation of two frames
+        frames = frames * 2
     durations = [120] * (len(frames) - 1) + [1000]
     iio.imwrite(path, frames, duration=durations, loop=0)
     return path

@@ -1,0 +1,138 @@
+"""A sweep killed with SIGKILL at random moments, several times, and resumed, ends with exactly
+the grid's episodes, each once; its workers die with it; Ctrl-C stops it cleanly."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from conftest import scripted_model
+
+from escagent.experiments import expand, load_config
+
+ESCAGENT = str(Path(sys.executable).with_name("escagent"))
+
+
+def _grid(seeds: int) -> dict[str, object]:
+    return {
+        "name": "killed",
+        "levels": ["lvl_1", "lvl_3", "lvl_5"],
+        "seeds": {"start": 0, "count": seeds},
+        "agents": ["random", "single-shot"],
+        "axes": {"models": [scripted_model()]},
+    }
+
+
+def _keys(db: Path) -> list[str]:
+    if not db.exists():
+        return []
+    with sqlite3.connect(db, timeout=30) as conn:
+        try:
+            return [r[0] for r in conn.execute("select key from episodes")]
+        except sqlite3.OperationalError:  # killed before the tables were made
+            return []
+
+
+def _tagged_processes(tag: str) -> list[int]:
+    """Processes whose environment carries ``tag`` (the sweep and its workers)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if tag.encode() in (entry / "environ").read_bytes():
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found
+
+
+def _start(path: Path, db: Path, tag: str) -> subprocess.Popen[bytes]:
+    env = {**os.environ, "ESCAGENT_TEST_TAG": tag}
+    return subprocess.Popen(
+        [ESCAGENT, "sweep", str(path), "--db", str(db), "--workers", "2"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+
+def _wait_gone(tag: str, timeout: float = 15.0) -> list[int]:
+    deadline = time.monotonic() + timeout
+    while (alive := _tagged_processes(tag)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return alive
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs Linux /proc")
+def test_sigkill_several_times_then_resume(
+    write_config: Callable[..., Path], tmp_path: Path
+) -> None:
+    path = write_config(_grid(seeds=80))
+    expected = sorted(c.key for c in expand(load_config(path)))
+    db = tmp_path / "killed.sqlite"
+    rng = random.Random(6)
+    tag = f"escagent-kill-{uuid.uuid4().hex}"
+    counts: list[int] = []
+    kills = 0
+    while kills < 4:
+        proc = _start(path, db, tag)
+        time.sleep(rng.uniform(1.5, 4.0))
+        if proc.poll() is not None:
+            break  # finished before the kill: the grid was done
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        kills += 1
+        assert _wait_gone(tag) == [], "workers outlived the killed sweep"
+        keys = _keys(db)
+        assert len(keys) == len(set(keys))
+        assert set(keys) <= set(expected)
+        counts.append(len(keys))
+    assert kills >= 3, f"the sweep finished too early to be killed repeatedly ({counts})"
+    assert counts == sorted(counts), "a finished episode was lost"
+    assert any(0 < n < len(expected) for n in counts), counts
+    final = _start(path, db, tag)
+    assert final.wait(timeout=300) == 0
+    keys = _keys(db)
+    assert sorted(keys) == expected  # exactly the grid's episodes, each once
+    assert _wait_gone(tag) == []
+
+
+def test_ctrl_c_stops_and_resume_finishes(
+    write_config: Callable[..., Path], tmp_path: Path
+) -> None:
+    path = write_config(_grid(seeds=40))
+    expected = sorted(c.key for c in expand(load_config(path)))
+    db = tmp_path / "int.sqlite"
+    tag = f"escagent-int-{uuid.uuid4().hex}"
+    env = {**os.environ, "ESCAGENT_TEST_TAG": tag}
+    proc = subprocess.Popen(
+        [ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+    )
+    deadline = time.monotonic() + 60
+    while len(_keys(db)) < 10 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out.decode()
+    assert b"interrupted" in out and b"Traceback" not in out
+    assert _wait_gone(tag) == []
+    partial = _keys(db)
+    assert 0 < len(partial) < len(expected)
+    resumed = subprocess.run(
+        [ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"], capture_output=True, timeout=300
+    )
+    assert resumed.returncode == 0, resumed.stderr.decode()
+    assert sorted(_keys(db)) == expected
