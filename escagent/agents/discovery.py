@@ -100,6 +100,8 @@ class DiscoveryHooks(LoopHooks):
             retracted=self.retracted,
             world_model_precision=score.precision,
             world_model_recall=score.recall,
+            gold_missing=score.missing,
+            gold_verified_at=[hit.model_dump() for hit in score.verified_at],
             world_model=self.memory.world_model_text(),
             world_model_rules=[r.text for r in self.memory.world_model_rules()],
             memory=self.memory.name,

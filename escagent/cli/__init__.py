@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "report",
     "rl",
     "memory",
+    "curriculum",
 )
 
 app = typer.Typer(

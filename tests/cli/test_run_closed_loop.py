@@ -129,3 +129,32 @@ def test_unknown_interface_is_a_clear_error() -> None:
     )
     assert result.exit_code == 2
     assert "unknown action interface 'teleport'" in result.output
+
+
+def test_curriculum_carries_one_memory_across_levels(tmp_path: Path) -> None:
+    probe_brown = json.dumps([{"actions": [{"skill": "probe", "x": 3, "y": 8}]}])
+    result = CliRunner().invoke(
+        app,
+        [
+            "curriculum",
+            "--levels",
+            "lvl_1,lvl_3",
+            "--backend",
+            "scripted",
+            "--backend-opt",
+            f"replies={probe_brown}",
+            "--backend-opt",
+            "when_exhausted=repeat",
+            "--memory-db",
+            str(tmp_path / "m.db"),
+            "--llm-calls",
+            "1",
+            "--json",
+        ],
+        catch_exceptions=False,
+    )
+    assert result.exit_code == 0, result.output
+    first, second = json.loads(result.output.strip().splitlines()[-1])
+    assert (first["level"], second["level"]) == ("lvl_1", "lvl_3")
+    assert first["discoveries"] == ["passable(brown)"] and second["discoveries"] == []
+    assert second["world_model_recall"] > 0  # lvl_3 starts with what lvl_1 verified
