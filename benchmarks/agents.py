@@ -1,0 +1,120 @@
+"""Agents per level: the oracle's optimal steps and solve time, then success and steps/optimal of
+the other agents over several seeds.
+
+Usage: .venv/bin/python benchmarks/agents.py [--seeds 5] [--levels lvl_1,lvl_12] [--agents random]
+       [--json out.json]
+
+The oracle row is the denominator of every efficiency figure; a plan the oracle could not prove
+optimal (lvl_13a, lvl_13b) is marked ``*`` with its proven lower bound, and ratios there are against
+that upper bound. Other agents are rows of :data:`AGENT_ROWS` (name -> options for
+:func:`escagent.agents.make_agent`); adding the explorer or a feedback configuration is one entry.
+``steps/opt`` is the median over solved episodes of steps / oracle steps for the same seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from escagent.levels import builtin_names, load_level
+
+from escagent.agents import make_agent
+from escagent.planning.oracle import solve_level
+
+#: Agent rows: label -> (registered agent name, options). Add explorer / feedback rows here.
+AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
+    "random": ("random", {}),
+}
+
+
+@dataclass
+class OracleCell:
+    steps: int | None
+    optimal: bool
+    lower_bound: int
+    seconds: float
+
+
+@dataclass
+class AgentCell:
+    solved: int = 0
+    episodes: int = 0
+    ratios: list[float] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def ratio(self) -> float | None:
+        return statistics.median(self.ratios) if self.ratios else None
+
+
+def oracle_for(level: str, seed: int) -> OracleCell:
+    started = time.perf_counter()
+    plan = solve_level(level, seed)
+    return OracleCell(plan.steps, plan.optimal, plan.lower_bound, time.perf_counter() - started)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--levels", default="", help="comma-separated (default: all 28)")
+    parser.add_argument("--agents", default=",".join(AGENT_ROWS), help="rows of AGENT_ROWS")
+    parser.add_argument("--json", default="", help="also write the numbers to this file")
+    args = parser.parse_args()
+    levels = [n for n in args.levels.split(",") if n] or builtin_names()
+    rows = [a for a in args.agents.split(",") if a]
+    unknown = [a for a in rows if a not in AGENT_ROWS]
+    if unknown:
+        parser.error(f"unknown agent rows {unknown}; known: {', '.join(AGENT_ROWS)}")
+
+    solve_level("lvl_1")  # warm up imports and MiniGrid before anything is timed
+    out: dict[str, Any] = {}
+    header = ["level", "oracle steps", "solve s"] + [f"{a} solved / steps/opt" for a in rows]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for level in levels:
+        rand = load_level(level).random_goal is not None
+        seeds = list(range(args.seeds))
+        # the oracle once per distinct goal (non-random levels ignore the seed)
+        oracles = {s: oracle_for(level, s) for s in (seeds if rand else seeds[:1])}
+        cells: dict[str, AgentCell] = {}
+        for label in rows:
+            name, options = AGENT_ROWS[label]
+            cell = AgentCell()
+            for seed in seeds:
+                record = make_agent(name, **options).run(level, seed=seed)
+                cell.episodes += 1
+                cell.seconds += record.seconds
+                optimum = oracles[seed if rand else seeds[0]].steps
+                if record.completed:
+                    cell.solved += 1
+                    if optimum:
+                        cell.ratios.append(record.steps / optimum)
+            cells[label] = cell
+        steps_text = "/".join(str(o.steps) for o in oracles.values())
+        if not all(o.optimal for o in oracles.values()):
+            steps_text += f"* (>= {min(o.lower_bound for o in oracles.values())})"
+        solve_s = max(o.seconds for o in oracles.values())
+        line = [level, steps_text, f"{solve_s:.2f}"]
+        for label in rows:
+            c = cells[label]
+            ratio = f"{c.ratio:.1f}" if c.ratio is not None else "-"
+            line.append(f"{c.solved}/{c.episodes} / {ratio}")
+        print("| " + " | ".join(line) + " |", flush=True)
+        out[level] = {
+            "oracle": {str(s): asdict(o) for s, o in oracles.items()},
+            "agents": {
+                label: {**asdict(c), "steps_per_optimal_median": c.ratio}
+                for label, c in cells.items()
+            },
+        }
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump(out, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
