@@ -80,7 +80,8 @@ class MemoryStore:
     """A memory database. ``path`` None: :func:`default_db_path`.
 
     Args:
-        path: the SQLite file (created with its folder if missing).
+        path: the SQLite file (created with its folder if missing); ``":memory:"`` for a private
+            in-memory database (an agent run without a memory file).
         timeout: seconds a write waits for the lock (busy timeout) before retrying.
         retries: how many times a write is retried when the lock stays taken.
     """
@@ -88,9 +89,11 @@ class MemoryStore:
     def __init__(
         self, path: str | Path | None = None, *, timeout: float = 30.0, retries: int = 20
     ) -> None:
+        in_memory = str(path) == ":memory:"
         self.path = Path(path).expanduser() if path is not None else default_db_path()
         self.retries = retries
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if not in_memory:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
         conn = sqlite3.connect(str(self.path), timeout=timeout, isolation_level=None)
         self.conn = conn
         self.db = Database(conn)

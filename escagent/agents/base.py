@@ -41,6 +41,7 @@ AGENTS: dict[str, str] = {
     "single-shot": "escagent.agents.single_shot:SingleShotAgent",
     "feedback": "escagent.agents.feedback:FeedbackAgent",
     "discovery": "escagent.agents.discovery:DiscoveryAgent",
+    "explorer": "escagent.agents.explorer:ExplorerAgent",
     "ppo": "escagent.rl.agent:PPOAgent",
 }
 

@@ -1,0 +1,93 @@
+"""The LLM-free explorer: it solves levels from an empty memory, and pointed at one memory along
+the curriculum it discovers every gold rule of each level (precision and recall 1.0) and solves
+it. This is the check that the rule vocabulary and the verifier are complete."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from escagent.env import make
+from escagent.memory import Memory, gold_rules
+
+from escagent.agents.base import AGENTS, make_agent
+from escagent.agents.explorer import ExplorerAgent
+from escagent.types import EpisodeRecord
+
+CURRICULUM = ("lvl_1", "lvl_3", "lvl_5", "lvl_9", "lvl_11", "lvl_12")
+
+
+def _replay_completes(record: EpisodeRecord) -> bool:
+    """The recorded actions reach the goal in a fresh environment (the record is honest)."""
+    env = make(record.level)
+    env.reset(seed=record.seed)
+    terminated = False
+    for a in record.actions:
+        _, _, terminated, _, _ = env.step(a)
+        if terminated:
+            break
+    return bool(terminated)
+
+
+def test_registered() -> None:
+    assert AGENTS["explorer"] == "escagent.agents.explorer:ExplorerAgent"
+    assert isinstance(make_agent("explorer", max_steps=50), ExplorerAgent)
+
+
+@pytest.mark.parametrize("level", ["lvl_1", "lvl_3", "lvl_5", "lvl_9"])
+def test_solves_without_any_llm_from_an_empty_memory(level: str) -> None:
+    record = ExplorerAgent().run(level, seed=0)
+    assert record.completed, record.error
+    assert record.llm_calls == 0 and record.error is None
+    assert _replay_completes(record)
+    assert record.extra["world_model_precision"] == 1.0
+    assert record.extra["world_model_recall"] == 1.0
+    assert set(record.extra["discoveries"]) >= {r.text for r in gold_rules(level)}
+    assert record.steps < 200
+
+
+def test_curriculum_discovers_every_gold_rule_then_solves(tmp_path: Path) -> None:
+    db = tmp_path / "curriculum.db"
+    for i, level in enumerate(CURRICULUM):
+        record = ExplorerAgent(memory_db=db, memory="curriculum", episode=i).run(level, seed=0)
+        assert record.completed, (level, record.error, record.plan)
+        assert _replay_completes(record)
+        assert record.extra["world_model_recall"] == 1.0, (level, record.extra["gold_missing"])
+        assert record.extra["world_model_precision"] == 1.0, level
+        mem = Memory.open(db, "curriculum")
+        score = mem.score(level)
+        assert score.recall == 1.0 and score.precision == 1.0 and score.wrong == []
+        for hit in score.verified_at:  # provenance: every gold rule was verified on some level
+            assert hit.level in CURRICULUM[: i + 1] and hit.step is not None
+    versions = Memory.open(db, "curriculum").history()
+    assert versions and all(v.change == "added" for v in versions)
+
+
+def test_a_second_episode_starts_from_the_memory(tmp_path: Path) -> None:
+    db = tmp_path / "m.db"
+    first = ExplorerAgent(memory_db=db, memory="m").run("lvl_3", seed=0)
+    second = ExplorerAgent(memory_db=db, memory="m", episode=1).run("lvl_3", seed=0)
+    assert first.completed and second.completed
+    assert len(second.extra["tests"]) < len(first.extra["tests"])
+    gold = {r.text for r in gold_rules("lvl_3")}
+    assert gold <= set(first.extra["discoveries"])
+    assert not gold & set(second.extra["discoveries"])  # nothing of the gold is learned twice
+    assert second.extra["world_model_recall"] == 1.0
+    assert "blue cells disappear" in second.extra["world_model"]
+
+
+def test_start_from_a_version(tmp_path: Path) -> None:
+    db = tmp_path / "m.db"
+    ExplorerAgent(memory_db=db, memory="base").run("lvl_1", seed=0)
+    record = ExplorerAgent(memory_db=db, memory="copy", start_from="base@1").run("lvl_1", seed=0)
+    assert record.completed
+    assert record.extra["tests"] == []  # version 1 holds passable(brown): only the goal is new
+    assert record.extra["discoveries"] == ["goal(green)"]
+    with pytest.raises(ValueError, match="is not in"):
+        ExplorerAgent(memory_db=db, memory="other", start_from="nope").run("lvl_1")
+
+
+def test_step_budget_is_respected() -> None:
+    record = ExplorerAgent(max_steps=10).run("lvl_3", seed=0)
+    assert not record.completed and record.steps == 10
+    assert record.error == "step budget used up"
