@@ -26,7 +26,7 @@ canonical form                                meaning
 ===========================================  =================================================
 
 Which agent states a rule speaks about: rules about moving (``goal``, ``passable``, ``pushable``,
-``push(X onto T)``) and the two door rules hold whatever the agent carries; every other rule
+``push(X onto T)``) and the door rules hold whatever the agent carries; every other rule
 describes an agent that carries nothing, unless it says ``carrying K``.
 
 ``format_rule(parse_rule(text))`` gives the canonical text and ``parse_rule(format_rule(r)) == r``,

@@ -164,3 +164,16 @@ def test_fork_from_a_version(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="already exists"):
         Memory.fork(store, "main", "early")
     assert store.memories() == ["early", "main"]
+
+
+def test_default_path(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from escagent.memory import default_db_path
+
+    monkeypatch.setenv("ESCAGENT_MEMORY_DB", str(tmp_path / "x.db"))
+    assert default_db_path() == tmp_path / "x.db"
+    monkeypatch.delenv("ESCAGENT_MEMORY_DB")
+    path = default_db_path()
+    assert path.name == "memory.db" and "escagent" in str(path)
+    mem = Memory.open(":memory:")  # a private database, nothing on disk
+    run_memory(mem, load_level("lvl_1"), INTO_BROWN)
+    assert mem.status("passable(brown)") == "verified"

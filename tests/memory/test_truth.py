@@ -151,3 +151,25 @@ def test_two_buttons_contradict_the_plain_press_rule() -> None:
     assert evidence(last, first) == 0
     assert not holds(plain, level) and holds(last, level) and holds(plain, "lvl_3")
     assert plain not in induce(first) and last not in induce(first)
+
+
+DOOR_UNDER_CRATE = """name: door_under_crate
+start: 1, 1
+grid:
+......d.....
+..cpD.......
+g...........
+"""
+
+
+def test_a_door_under_a_crate_keeps_its_state_and_contradicts_nothing() -> None:
+    # the crate covers the button (doors open), then slides off it onto an open door: the other
+    # door closes, the covered one stays open (the environment's rule); release still holds
+    level = parse_level(DOOR_UNDER_CRATE)
+    steps = play(level, [F, F])
+    off = next(c for c in steps[1] if c.kind == "push")
+    assert off.uncovered == "pink" and off.target is None and off.to == (4, 1)
+    assert off.appeared == {(6, 0)} and off.gone_before["blue"] == {(4, 1), (6, 0)}
+    release = Rule(kind=RuleKind.RELEASE, colour="orange", target="pink", doors="blue")
+    assert evidence(release, off) == 1
+    _check_sound(steps[1], level)
