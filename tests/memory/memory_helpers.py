@@ -7,6 +7,20 @@ from escagent.levels import Level, parse_level
 from escagent.memory import Contact, Memory, contacts, snapshot
 
 WIDTH = 12
+F, L, R = 2, 0, 1
+#: lvl_1 from the start (5, 8) facing right: turn around and walk left into the brown ring.
+INTO_BROWN = [L, L, F, F, F]
+#: lvl_3: walk right, push the crate from (9, 8) onto the button at (12, 8).
+ONTO_BUTTON = [F] * 6
+#: Two crates, two buttons: covering one of them opens nothing.
+TWO_BUTTONS = """name: two_buttons
+start: 1, 1
+grid:
+......d.....
+..c.p.......
+g...........
+....p.......
+"""
 
 
 def corridor(row: str, *, top: str = "", name: str = "crafted") -> Level:

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
-from conftest import load_json
 from escagent.levels import builtin_names
 from escagent.memory import gold_rules, gold_text, holds, level_colours, parse_rule, score
 
@@ -45,7 +45,7 @@ def test_every_gold_rule_holds_and_is_about_the_level(name: str) -> None:
 
 
 def test_gold_sets_cover_the_thesis_nlwm(reference: Path) -> None:
-    gold = load_json(reference / "nlwm_gold.json")["levels"]
+    gold = json.loads((reference / "nlwm_gold.json").read_text(encoding="utf-8"))["levels"]
     for level, statements in gold.items():
         ours = {r.text for r in gold_rules(level)}
         for colour in statements:

@@ -19,9 +19,8 @@ from escagent.memory import (
     parse_rule,
 )
 from escagent.memory.store import SCHEMA_VERSION
-from memory_helpers import run_memory
+from memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
 from sqlite_utils import Database
-from test_verifier import INTO_BROWN, ONTO_BUTTON
 
 WORKERS = 4
 WRITES = 40

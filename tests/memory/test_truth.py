@@ -10,7 +10,7 @@ import pytest
 from escagent.levels import parse_level
 from escagent.memory import Rule, RuleKind, evidence, holds, induce
 from escagent.memory.truth import push_outcome, walk_outcome
-from memory_helpers import corridor, play
+from memory_helpers import TWO_BUTTONS, corridor, play
 
 from escagent import vocab
 
@@ -128,16 +128,6 @@ def test_press_and_release_one_button() -> None:
         for c in step:
             for r in induce(c):
                 assert holds(r, level)
-
-
-TWO_BUTTONS = """name: two_buttons
-start: 1, 1
-grid:
-......d.....
-..c.p.......
-g...........
-....p.......
-"""
 
 
 def test_two_buttons_contradict_the_plain_press_rule() -> None:

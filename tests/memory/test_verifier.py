@@ -7,14 +7,9 @@ from pathlib import Path
 import pytest
 from escagent.levels import load_level, parse_level
 from escagent.memory import Memory, Policy, RuleSyntaxError, parse_rule
-from memory_helpers import corridor, run_memory
-from test_truth import TWO_BUTTONS
+from memory_helpers import INTO_BROWN, ONTO_BUTTON, TWO_BUTTONS, corridor, run_memory
 
-F, L, R = 2, 0, 1
-#: lvl_1 from the start (5, 8) facing right: turn around and walk left into the brown ring.
-INTO_BROWN = [L, L, F, F, F]
-#: lvl_3: walk right, push the crate from (9, 8) onto the button at (12, 8).
-ONTO_BUTTON = [F] * 6
+F = 2
 
 
 @pytest.fixture
