@@ -42,8 +42,8 @@ from .records import (
     next_status,
 )
 from .rules import Rule, parse_rule, sort_rules
+from .schema import MIGRATIONS, SCHEMA_VERSION, create_schema
 
-SCHEMA_VERSION = 1
 DEFAULT_MEMORY = "default"
 ENV_DB = "ESCAGENT_MEMORY_DB"
 T = TypeVar("T")
@@ -70,10 +70,6 @@ def _now() -> str:
 def _locked(err: sqlite3.OperationalError) -> bool:
     text = str(err).lower()
     return "locked" in text or "busy" in text
-
-
-# Migrations from version N to N + 1 (none yet: version 1 is the first layout).
-MIGRATIONS: dict[int, Callable[[Database], None]] = {}
 
 
 class MemoryStore:
@@ -162,7 +158,7 @@ class MemoryStore:
         if "schema_version" not in db.table_names():
             if any(t in db.table_names() for t in ("hypotheses", "discoveries")):
                 raise MemoryStoreError(f"{self.path} has memory tables but no schema_version")
-            self._create_schema()
+            create_schema(db)
             db.execute("INSERT INTO schema_version (version) VALUES (?)", [SCHEMA_VERSION])
             return
         row = db.execute("SELECT max(version) FROM schema_version").fetchone()
@@ -176,89 +172,6 @@ class MemoryStore:
             MIGRATIONS[version](db)
             version += 1
             db.execute("UPDATE schema_version SET version = ?", [version])
-
-    def _create_schema(self) -> None:
-        db = self.db
-        db.table("schema_version").create({"version": int}, if_not_exists=True)
-        db.table("memories").create(
-            {"name": str, "created_at": str, "description": str}, pk="name", if_not_exists=True
-        )
-        db.table("hypotheses").create(
-            {
-                "memory": str,
-                "rule": str,
-                "kind": str,
-                "colour": str,
-                "status": str,
-                "source": str,
-                "test": str,
-                "proposals": int,
-                "confirmations": int,
-                "contradictions": int,
-                "created_at": str,
-                "updated_at": str,
-            },
-            pk=("memory", "rule"),
-            not_null={"status", "kind", "colour"},
-            defaults={"proposals": 0, "confirmations": 0, "contradictions": 0, "test": ""},
-            if_not_exists=True,
-        )
-        db.table("discoveries").create(
-            {
-                "memory": str,
-                "rule": str,
-                "sentence": str,
-                "status": str,
-                "verified_at": str,
-                "run_id": str,
-                "level": str,
-                "episode": int,
-                "step": int,
-                "llm_calls": int,
-                "confirmations": int,
-                "retracted_at": str,
-                "retracted_where": str,
-            },
-            pk=("memory", "rule"),
-            if_not_exists=True,
-        )
-        db.table("evidence").create(
-            {
-                "id": int,
-                "memory": str,
-                "rule": str,
-                "sign": int,
-                "run_id": str,
-                "level": str,
-                "episode": int,
-                "step": int,
-                "llm_calls": int,
-                "detail": str,
-                "created_at": str,
-            },
-            pk="id",
-            if_not_exists=True,
-        )
-        db.table("evidence").create_index(["memory", "rule"], if_not_exists=True)
-        db.table("versions").create(
-            {
-                "memory": str,
-                "version": int,
-                "created_at": str,
-                "change": str,
-                "rules_changed": str,
-                "cause": str,
-                "run_id": str,
-                "level": str,
-                "episode": int,
-                "step": int,
-                "evidence_id": int,
-                "world_model": str,
-                "rules": str,
-            },
-            pk=("memory", "version"),
-            if_not_exists=True,
-        )
 
     # ------------------------------------------------------------------ memories
     def memories(self) -> list[str]:
