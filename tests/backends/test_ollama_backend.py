@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from ollama_standin import Behaviour, StandIn, standin_server
+from .ollama_standin import Behaviour, StandIn, standin_server
 from pydantic import BaseModel, Field
 
 from escagent.backends import BackendUnavailable, CallOptions, ChatMessage

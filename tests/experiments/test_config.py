@@ -6,7 +6,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from conftest import small_grid
+from .conftest import small_grid
 
 from escagent.agents.base import AGENTS
 from escagent.experiments import ConfigError, expand, load_config, shipped_configs

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import imageio.v3 as iio
 import pytest
-from conftest import small_grid
+from .conftest import small_grid
 from typer.testing import CliRunner
 
 from escagent.cli import app

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from conftest import scripted_model
+from .conftest import scripted_model
 
 from escagent.experiments import expand, load_config
 

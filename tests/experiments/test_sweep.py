@@ -6,7 +6,7 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from conftest import scripted_model, small_grid
+from .conftest import scripted_model, small_grid
 from typer.testing import CliRunner
 
 from escagent.cli import app

@@ -19,7 +19,7 @@ from escagent.memory import (
     parse_rule,
 )
 from escagent.memory.store import SCHEMA_VERSION
-from memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
+from .memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
 from sqlite_utils import Database
 
 WORKERS = 4

@@ -10,7 +10,7 @@ import pytest
 from escagent.levels import parse_level
 from escagent.memory import Rule, RuleKind, evidence, holds, induce
 from escagent.memory.truth import push_outcome, walk_outcome
-from memory_helpers import TWO_BUTTONS, corridor, play
+from .memory_helpers import TWO_BUTTONS, corridor, play
 
 from escagent import vocab
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from escagent.env import EscGridEnv, make
 from escagent.levels import builtin_names
-from planning_levels import level_from_rows, random_level
+from .planning_levels import level_from_rows, random_level
 
 from escagent.planning import oracle
 from escagent.planning.oracle import optimal_steps, oracle_steps, solve, solve_level
@@ -151,12 +151,16 @@ def _any_sequence_reaches(world: World, state: State, depth: int) -> bool:
 def test_unsolvable_levels_return_none_with_a_reason() -> None:
     no_key = solve_level(level_from_rows(["wwwwww", "w....w", "wwwwtw", "wwwwgw", "wwwwww"]))
     assert no_key.actions is None and no_key.optimal
-    assert "every reachable state" in no_key.reason
+    assert no_key.reason.startswith("no action sequence reaches the goal")
     walled = solve_level(level_from_rows(["wwwwww", "w....w", "wwwwww", "wwwwgw", "wwwwww"]))
     assert walled.actions is None and "walls" in walled.reason
     # a crate jammed in the only corridor, against the goal's door
     jammed = solve_level(level_from_rows(["wwwwwww", "w.c.ddg", "wwwwwww"]))
-    assert jammed.actions is None
+    assert jammed.actions is None and jammed.reason.startswith("no action sequence")
+    # solvable in the relaxed world (the key is there) but not for real: the key is walled in
+    # behind a crate that cannot move, so the exact search has to exhaust every state
+    boxed = solve_level(level_from_rows(["wwwwwwww", "w.ck.w.w", "wwwwwtww", "wwwwwgww"]))
+    assert boxed.actions is None and "every reachable state" in boxed.reason
 
 
 def test_step_limit_and_budget_fallback() -> None:
