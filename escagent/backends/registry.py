@@ -33,6 +33,7 @@ BUILTIN_BACKENDS: dict[str, str] = {
     "ollama": "escagent.backends.ollama:OllamaBackend",
     "langchain": "escagent.backends.langchain:LangChainBackend",
     "scripted": "escagent.backends.scripted:ScriptedBackend",
+    "random": "escagent.backends.random_choice:RandomChoiceBackend",
 }
 
 
