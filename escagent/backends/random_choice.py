@@ -31,10 +31,7 @@ class RandomChoiceBackend(Backend):
     ) -> Generation:
         self.calls += 1
         rng = random.Random(f"{options.seed}:{self.calls}")
-        if json_schema is None:
-            text = ""
-        else:
-            text = json.dumps(sample(json_schema, json_schema, rng))
+        text = "" if json_schema is None else json.dumps(sample(json_schema, json_schema, rng))
         prompt = "".join(m.content for m in messages)
         return Generation(text, estimate_tokens(prompt), estimate_tokens(text))
 
