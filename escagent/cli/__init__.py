@@ -28,9 +28,16 @@ app = typer.Typer(
     name="escagent",
     help=(
         "Closed-loop LLM agents that discover EscGridEnv's rules, verify them in the environment "
-        "and keep them as a natural-language world model; plus the thesis' single-shot "
-        "baseline.\n\n"
-        "Start with `escagent levels list`, then `escagent run --help`."
+        "and keep them as a natural-language world model (NLWM); plus the thesis' single-shot "
+        "baseline, reproduced exactly.\n\n"
+        "[bold]Agents[/] (escagent run --agent NAME): single-shot (the thesis' baseline), "
+        "feedback (closed loop), discovery (closed loop + verified memory), and the LLM-free "
+        "yardsticks oracle, explorer, random (and ppo with the 'rl' extra).\n\n"
+        "[bold]Backends[/] (--backend NAME): llamacpp (default: the embedded Gemma 3 270M, no "
+        "server), ollama, langchain (any LangChain chat model), random, scripted, and plugins.\n\n"
+        "[bold]Try[/]: escagent levels show lvl_3 | escagent run --agent discovery --level lvl_1 "
+        "--llm-calls 4 | escagent memory show | escagent run --agent single-shot --level lvl_5 "
+        "--nlwm gold | escagent sweep CONFIG, then escagent report DB."
     ),
     no_args_is_help=True,
     add_completion=False,
