@@ -1,7 +1,7 @@
 """The oracle: a shortest action sequence (0 left, 1 right, 2 forward) over the true dynamics.
 
 Every efficiency figure is divided by the step count this returns, so it must be exactly optimal,
-and it must be fast on the crate-heavy levels (lvl_12, lvl_13a/b). Three ideas make it both:
+and it must be fast on the crate-heavy levels. What it does:
 
 1. **Bit-parallel breadth-first search.** A search state is (object configuration, agent pose).
    For each configuration the poses reached at the current depth are one Python integer with a bit
@@ -10,12 +10,17 @@ and it must be fast on the crate-heavy levels (lvl_12, lvl_13a/b). Three ideas m
    (a crate, a key, a key door) go through the scalar successor
    :func:`escagent.planning.simulator.forward`, which is what makes the plan exact: every object
    interaction is the simulator's, and walking is the simulator's rule for passable cells.
-2. **An admissible bound.** ``h(pose)`` is the turn-and-move distance to the goal with every
-   non-wall cell passable (walls never change, so no real path is shorter). A state reached at depth
-   ``t`` is dropped when ``t + h > B``; no path of length <= ``B`` passes through it, so a search
-   with bound ``B >= C*`` still finds the shortest plan ``C*``. The bound grows until a plan turns
-   up; when a search drops nothing and finds nothing, the level is unsolvable.
-3. **Nothing optimality-changing.** No dead-crate or relevance pruning: only the exact bound.
+2. **An admissible bound.** :mod:`.relaxed` gives, per configuration, a lower bound on the steps
+   left (walls are walls, crates are walked through, key doors need "a key at hand", button doors
+   "a pressed button"). A state reached at depth ``t`` is dropped when ``t + bound > B``; no path
+   of length <= ``B`` passes through it, so a search with ``B >= C*`` still finds the shortest
+   plan ``C*``. ``B`` grows from the start's bound until a plan turns up; when a search drops
+   nothing and finds nothing, the level is unsolvable. No dead-crate or relevance pruning.
+3. **An honest fallback.** If one bounded search touches more than ``max_configs`` object
+   configurations, a beam search (only the ``beam`` most advanced configurations kept per depth)
+   gives a plan flagged ``optimal=False`` together with the proven ``lower_bound``. With the
+   defaults this happens on lvl_13a and lvl_13b only (every other built-in level is proven optimal
+   in well under a second).
 
 :func:`optimal_steps` caches results in memory and on disk (keyed by the level's content and the
 drawn goal), so sweeps can ask for every episode.
@@ -34,6 +39,7 @@ from typing import Any
 
 from escagent.levels import Level, load_level
 
+from .relaxed import relaxed_tables
 from .simulator import BUTTON, EMPTY, FALSE_WALL, GOAL, WALL, State, World, forward, from_level
 
 _INF = 1 << 30
@@ -153,6 +159,35 @@ def _relaxed_distances(world: World) -> list[int]:
     return h
 
 
+@dataclass(frozen=True)
+class _Bound:
+    """One relaxed distance table as masks: ``le[k]`` holds the poses with bound <= k."""
+
+    h: list[int]
+    le: list[int]
+    finite: int
+
+    @classmethod
+    def of(cls, h: list[int]) -> _Bound:
+        finite_values = [v for v in h if v < _INF]
+        top = max(finite_values) if finite_values else 0
+        acc = [0] * (top + 1)
+        for p, v in enumerate(h):
+            if v <= top:
+                acc[v] |= 1 << p
+        le: list[int] = []
+        run = 0
+        for k in range(top + 1):
+            run |= acc[k]
+            le.append(run)
+        return cls(h, le, run)
+
+    def allow(self, slack: int) -> int:
+        if slack < 0:
+            return 0
+        return self.le[min(slack, len(self.le) - 1)]
+
+
 def _bits(mask: int, limit: int) -> list[int]:
     """Up to ``limit`` set bit indices of ``mask``, lowest first."""
     out: list[int] = []
@@ -169,10 +204,32 @@ class _Search:
     def __init__(self, world: World) -> None:
         self.world = world
         self.m = _masks(world)
-        self._info: dict[tuple[int, ...], tuple[int, int]] = {}
+        self._info: dict[tuple[int, ...], tuple[int, int, _Bound]] = {}
+        self._bounds: dict[tuple[int, int, int, int], _Bound] = {}
+        self._tables: dict[tuple[int, int], dict[tuple[int, int], list[int]]] = {}
 
-    def info(self, cfg: tuple[int, ...]) -> tuple[int, int]:
-        """(poses the agent may walk onto, poses facing an object) for a configuration."""
+    def bound_of(self, cfg: tuple[int, ...]) -> _Bound:
+        """The admissible bound of a configuration (see :mod:`.relaxed`), shared by every
+        configuration with the same keys, key doors and milestones."""
+        carry, _, kc, keys, kd, doors = cfg
+        key = (keys, kd, int(bool(carry or kc)), int(doors != 0))
+        got = self._bounds.get(key)
+        if got is None:
+            tables = self._tables.get((keys, kd))
+            if tables is None:
+                tables = relaxed_tables(self.world, keys, kd)
+                self._tables[(keys, kd)] = tables
+            got = _Bound.of(tables[key[2:]])
+            self._bounds[key] = got
+        return got
+
+    def h(self, state: State) -> int:
+        """The admissible bound of ``state`` (``_INF``: provably no plan)."""
+        return self.bound_of(state[1:]).h[state[0]]
+
+    def info(self, cfg: tuple[int, ...]) -> tuple[int, int, _Bound]:
+        """(poses the agent may walk onto, poses facing an object, the bound) for a
+        configuration."""
         got = self._info.get(cfg)
         if got is not None:
             return got
@@ -200,7 +257,7 @@ class _Search:
             s = m.shift[d]
             dirmask = m.can_move[d]
             facing |= ((objects >> s) if s > 0 else (objects << -s)) & dirmask
-        got = (walk, facing)
+        got = (walk, facing, self.bound_of(cfg))
         self._info[cfg] = got
         return got
 
@@ -210,11 +267,9 @@ class _Search:
         """Shortest plan of length <= ``bound``; (plan or None, whether anything was dropped,
         configurations touched)."""
         m, w = self.m, self.world
-        h_le = m.h_le
-        top = len(h_le) - 1
         p0, cfg0 = state[0], state[1:]
-        if m.h[p0] > bound:
-            return None, True, 0
+        if self.h(state) > bound:
+            return None, self.h(state) < _INF, 0
         seen: dict[tuple[int, ...], int] = {cfg0: 1 << p0}
         layers: list[dict[tuple[int, ...], int]] = [{cfg0: 1 << p0}]
         parents: dict[tuple[tuple[int, ...], int], tuple[tuple[int, ...], int]] = {}
@@ -230,10 +285,10 @@ class _Search:
             if t == bound:
                 break
             slack = bound - t - 1
-            allow = h_le[min(slack, top)] if slack >= 0 else 0
             nxt: dict[tuple[int, ...], int] = {}
             for cfg, poses in fronts.items():
-                walk, facing = self.info(cfg)
+                walk, facing, bnd = self.info(cfg)
+                allow = bnd.allow(slack)
                 new = ((poses & keep_l) >> 1) | ((poses & wrap_l) << 3)
                 new |= ((poses & keep_r) << 1) | ((poses & wrap_r) >> 3)
                 for d in range(4):
@@ -243,7 +298,7 @@ class _Search:
                         new |= ((go << s) if s > 0 else (go >> -s)) & walk
                 new &= ~seen[cfg]
                 if new & ~allow:
-                    dropped = True
+                    dropped = dropped or bool(new & bnd.finite & ~allow)
                     new &= allow
                 if new:
                     seen[cfg] |= new
@@ -259,8 +314,9 @@ class _Search:
                     if p2 == p and cfg2 == cfg:
                         continue  # blocked
                     bit = 1 << p2
-                    if not allow & bit:
-                        dropped = True
+                    bnd2 = self.info(cfg2)[2]
+                    if not bnd2.allow(slack) & bit:
+                        dropped = dropped or bool(bnd2.finite & bit)
                         continue
                     had = seen.get(cfg2, 0)
                     if had & bit:
@@ -348,9 +404,17 @@ class _Search:
             return done(None, reason="the level has no goal cell")
         if self.world.is_goal(state):
             return done([])
-        bound = self.m.h[state[0]]
-        if bound >= _INF:
+        if self.m.h[state[0]] >= _INF:
             return done(None, reason="walls cut the agent off from every goal cell")
+        h0 = bound = self.h(state)
+        if bound >= _INF:
+            return done(
+                None,
+                reason=(
+                    "no action sequence reaches the goal: even walking through every crate, the "
+                    "doors between the agent and the goal cannot be opened"
+                ),
+            )
         if bound > limit:
             return done(None, reason=f"every path needs more than {limit} steps", lower_bound=bound)
         configs = 0
@@ -377,7 +441,7 @@ class _Search:
                     reason=f"no plan within the step limit of {limit}",
                 )
             bound = min(limit, bound + grow)
-        lower = bound - grow + 1 if bound - grow >= self.m.h[state[0]] else self.m.h[state[0]]
+        lower = bound - grow + 1 if bound - grow >= h0 else h0
         actions, _, configs = self.bounded(state, limit, beam=beam)
         if actions is None:
             return done(

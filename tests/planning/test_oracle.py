@@ -17,11 +17,12 @@ from pathlib import Path
 import pytest
 from escagent.env import EscGridEnv, make
 from escagent.levels import builtin_names
-from .planning_levels import level_from_rows, random_level
 
 from escagent.planning import oracle
 from escagent.planning.oracle import optimal_steps, oracle_steps, solve, solve_level
 from escagent.planning.simulator import State, World, from_env, from_level, step
+
+from .planning_levels import level_from_rows, random_level
 
 #: Levels whose exact search exceeds the default budget (plans there are flagged not optimal).
 UNPROVEN = {"lvl_13a", "lvl_13b"}
@@ -87,10 +88,13 @@ def test_the_largest_levels_get_a_flagged_plan_quickly(name: str) -> None:
     assert 0 < plan.lower_bound <= len(plan.actions)
 
 
-def test_random_small_levels_match_a_plain_breadth_first_search() -> None:
+@pytest.mark.parametrize(("width", "height", "count"), [(6, 6, 150), (7, 6, 60)])
+def test_random_small_levels_match_a_plain_breadth_first_search(
+    width: int, height: int, count: int
+) -> None:
     solved = unsolvable = 0
-    for k in range(60):
-        level = random_level(random.Random(1000 + k), width=7, height=6)
+    for k in range(count):
+        level = random_level(random.Random(1000 + k), width=width, height=height)
         env = EscGridEnv(level)
         env.reset(seed=0)
         world, state = from_env(env)
@@ -104,7 +108,7 @@ def test_random_small_levels_match_a_plain_breadth_first_search() -> None:
         else:
             solved += 1
             assert _reaches_goal(level, 0, plan.actions), k
-    assert solved >= 20 and unsolvable >= 3  # both outcomes are exercised
+    assert solved >= count // 2 and unsolvable >= 5  # both outcomes are exercised
 
 
 # Hand-made levels where every shorter sequence is enumerated in the real environment.
@@ -157,9 +161,9 @@ def test_unsolvable_levels_return_none_with_a_reason() -> None:
     # a crate jammed in the only corridor, against the goal's door
     jammed = solve_level(level_from_rows(["wwwwwww", "w.c.ddg", "wwwwwww"]))
     assert jammed.actions is None and jammed.reason.startswith("no action sequence")
-    # solvable in the relaxed world (the key is there) but not for real: the key is walled in
-    # behind a crate that cannot move, so the exact search has to exhaust every state
-    boxed = solve_level(level_from_rows(["wwwwwwww", "w.ck.w.w", "wwwwwtww", "wwwwwgww"]))
+    # solvable in the relaxed world but not for real: the crate swallows the key and can never be
+    # pushed down into the door, so the exact search has to exhaust every state
+    boxed = solve_level(level_from_rows(["wwwwwww", "w.ck..w", "wwwwtww", "wwwwgww"]))
     assert boxed.actions is None and "every reachable state" in boxed.reason
 
 

@@ -9,9 +9,10 @@ from pathlib import Path
 import pytest
 from escagent.env import EscGridEnv, make
 from escagent.levels import builtin_names
-from .planning_levels import level_from_rows, random_level
 
 from escagent.planning.simulator import World, encode_env, from_env, run, step
+
+from .planning_levels import level_from_rows, random_level
 
 
 def _compare_walk(env: EscGridEnv, actions: list[int]) -> int:
