@@ -499,10 +499,16 @@ class OracleSteps:
     lower_bound: int  # no plan is shorter
 
 
+#: Bump when the search changes what it returns (cached results of older versions are ignored).
+ORACLE_VERSION = 2
+
+
 def _cache_key(level: Level, seed: int | None) -> str:
-    """Levels are keyed by content; a seed only matters where it draws the goal."""
+    """Levels are keyed by content; a seed only matters where it draws the goal. The budget is
+    part of the key because plans past it are upper bounds that depend on it."""
     digest = hashlib.sha256(level.to_text().encode()).hexdigest()[:16]
-    return f"v1:{digest}:{seed if level.random_goal is not None else None}"
+    goal_seed = seed if level.random_goal is not None else None
+    return f"v{ORACLE_VERSION}:{digest}:{goal_seed}:{DEFAULT_MAX_CONFIGS}:{DEFAULT_BEAM}"
 
 
 _MEMORY: dict[str, OracleSteps] = {}
@@ -546,6 +552,10 @@ def oracle_steps(
     and the proven lower bound; cached in memory and (with ``disk``) in :func:`cache_path`, a small
     JSON file (a broken or unwritable file only costs a recomputation)."""
     lvl = level if isinstance(level, Level) else load_level(level)
+    if lvl.random_goal is not None and seed is None:
+        raise ValueError(
+            f"{lvl.name} draws its goal at reset: give the episode's seed to get its optimal steps"
+        )
     key = _cache_key(lvl, seed)
     if key in _MEMORY:
         return _MEMORY[key]

@@ -193,8 +193,11 @@ def test_optimal_steps_caches_in_memory_and_on_disk(
     monkeypatch.setattr(oracle, "solve_level", lambda *a, **k: pytest.fail("recomputed"))
     assert optimal_steps("lvl_5") == 14
     assert oracle_steps("lvl_5").optimal
-    # non-random levels ignore the seed; a broken cache file only costs a recomputation
+    # non-random levels ignore the seed; random ones need it; a broken cache file only costs a
+    # recomputation
     assert optimal_steps("lvl_5", 99) == 14
+    with pytest.raises(ValueError, match="give the episode's seed"):
+        optimal_steps("lvl_5_rand")
     monkeypatch.undo()
     monkeypatch.setenv("ESCAGENT_ORACLE_CACHE", str(cache))
     monkeypatch.setattr(oracle, "_MEMORY", {})
