@@ -9,7 +9,8 @@ Why it is safe to kill: every episode row is committed by the worker the moment 
 with ``INSERT OR IGNORE`` on the cell key; the plan of a re-run is computed from what is committed.
 An episode that was running when the sweep died is simply run again. Workers die with the main
 process (``PR_SET_PDEATHSIG``), so a ``kill -9`` leaves none behind. Ctrl-C stops the workers and
-returns an interrupted result.
+returns an interrupted result. The workers' own output (llama.cpp's log lines, prints) goes to
+``<db>.workers.log`` beside the database, so the terminal shows only the progress display.
 """
 
 from __future__ import annotations
@@ -58,6 +59,11 @@ class SweepResult:
     aborted: str | None = None  # why the sweep stopped early (backend unavailable)
     seconds: float = 0.0
     failures: list[tuple[str, str, str]] = field(default_factory=list)  # (cell, kind, reason)
+
+
+def worker_log(db_path: Path) -> Path:
+    """Where the workers' own output goes (C-library logs, prints): beside the database."""
+    return db_path.with_name(db_path.stem + ".workers.log")
 
 
 def default_db(config: ExperimentConfig) -> Path:
@@ -183,6 +189,7 @@ class _Pool:
                 str(self.db_path),
                 str(self.db_path.parent.resolve()),
                 list(self.config.failure_kinds),
+                str(worker_log(self.db_path)),
             ),
             daemon=True,
             name=f"escagent-sweep-{worker}",

@@ -100,6 +100,9 @@ class EpisodeStore:
             self.db = sqlite_utils.Database(conn)
             if create:
                 self.db.enable_wal()
+                # WAL + NORMAL: a commit survives the process being killed at any moment (only an
+                # OS crash or power loss can drop the last commits), without an fsync per episode.
+                self.db.execute("PRAGMA synchronous=NORMAL")
                 self._ensure_tables()
             elif "episodes" not in self.db.table_names():
                 raise StoreError(f"{self.path}: not a sweep database (no episodes table)")

@@ -171,6 +171,17 @@ class CellRunner:
         return "failed", {"kind": kind, "reason": reason, "attempt": attempt}
 
 
+def redirect_output(log_path: str) -> None:
+    """Send this process' stdout and stderr (file descriptors, so C libraries' logs too, such as
+    llama.cpp's) to ``log_path``: the sweep's terminal shows only its progress display."""
+    fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    os.close(fd)
+
+
 def worker_main(
     worker: int,
     parent_pid: int,
@@ -179,10 +190,14 @@ def worker_main(
     db_path: str,
     run_dir: str,
     failure_kinds: list[str],
+    log_path: str | None = None,
 ) -> None:
     """Process entry point: take units from ``tasks`` until ``None``; report on ``results``."""
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles Ctrl-C
+    if log_path:
+        redirect_output(log_path)
+        print(f"worker {worker} (pid {os.getpid()}) started at {time.ctime()}", flush=True)
     store = EpisodeStore(db_path)
     runner = CellRunner(store, run_dir, set(failure_kinds), worker)
     try:

@@ -6,11 +6,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from .conftest import small_grid
 
 from escagent.agents.base import AGENTS
 from escagent.experiments import ConfigError, expand, load_config, shipped_configs
 from escagent.experiments.config import parse_config, set_path
+
+from .conftest import small_grid
 
 
 def _error(write_config: Callable[..., Path], data: object, name: str = "exp.yaml") -> str:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from .conftest import scripted_model, small_grid
-
 from escagent.experiments import cell_key, expand, parse_config, units
 from escagent.experiments.grid import resolve_options
+
+from .conftest import scripted_model, small_grid
 
 
 def _config(**overrides: object):  # type: ignore[no-untyped-def]

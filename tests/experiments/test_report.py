@@ -7,7 +7,6 @@ from pathlib import Path
 
 import imageio.v3 as iio
 import pytest
-from .conftest import small_grid
 from typer.testing import CliRunner
 
 from escagent.cli import app
@@ -16,6 +15,8 @@ from escagent.experiments.report import ReportError, build_report, load_episodes
 from escagent.experiments.report.anchors import anchors_for, level_anchors
 from escagent.experiments.report.comparisons import comparison_rows
 from escagent.experiments.report.media import frame_indices
+
+from .conftest import small_grid
 
 TABLES = ["by_level", "by_prompt", "by_model", "by_agent", "efficiency", "comparisons"]
 FIGURES = [

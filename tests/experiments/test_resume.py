@@ -15,9 +15,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from .conftest import scripted_model
 
 from escagent.experiments import expand, load_config
+
+from .conftest import scripted_model
 
 ESCAGENT = str(Path(sys.executable).with_name("escagent"))
 
@@ -86,7 +87,15 @@ def test_sigkill_several_times_then_resume(
     kills = 0
     while kills < 4:
         proc = _start(path, db, tag)
-        time.sleep(rng.uniform(1.5, 4.0))
+        if kills == 0:
+            time.sleep(rng.uniform(0.2, 1.0))  # during start-up, before any episode
+        else:
+            # mid-work: after a random number of further episodes, at a random instant
+            target = len(_keys(db)) + rng.randint(5, 60)
+            deadline = time.monotonic() + 120
+            while len(_keys(db)) < target and proc.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.05)
+            time.sleep(rng.uniform(0.0, 0.3))
         if proc.poll() is not None:
             break  # finished before the kill: the grid was done
         os.kill(proc.pid, signal.SIGKILL)

@@ -6,12 +6,13 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from .conftest import scripted_model, small_grid
 from typer.testing import CliRunner
 
 from escagent.cli import app
 from escagent.experiments import EpisodeStore, expand, load_config, parse_config, plan, run_sweep
 from escagent.types import EpisodeRecord
+
+from .conftest import scripted_model, small_grid
 
 
 def _rows(db: Path) -> list[dict[str, object]]:
