@@ -97,3 +97,10 @@ def turns_to_face(direction: int, target: int) -> list[int]:
     """The shortest turn actions from ``direction`` to ``target`` (two rights for a half turn)."""
     delta = (target - direction) % 4
     return {0: [], 1: [1], 2: [1, 1], 3: [0]}[delta]
+
+
+def avoiding(blocked: Iterable[Pos]) -> Callable[[int, int], bool]:
+    """A ``passable`` predicate for :func:`plan_path` from a set of blocked cells (everything
+    else in the grid is passable), for callers that track obstacles rather than colours."""
+    cells = frozenset(blocked)
+    return lambda x, y: (x, y) not in cells

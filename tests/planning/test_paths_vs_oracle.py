@@ -15,7 +15,7 @@ from escagent.levels import Level, parse_level
 
 from escagent.planning.actions import BelievedWorld, Skill, get_interface
 from escagent.planning.oracle import solve
-from escagent.planning.paths import plan_path
+from escagent.planning.paths import avoiding, plan_path
 from escagent.planning.simulator import from_env
 
 BROWN = BelievedWorld(passable=frozenset({"brown"}))
@@ -68,3 +68,13 @@ def test_plan_path_matches_the_oracle_on_random_object_free_levels() -> None:
             checked += 1
             assert result.actions is not None and len(result.actions) == plan.steps, k
     assert checked >= 20 and unreachable >= 1
+
+
+def test_plan_path_over_a_set_of_blocked_cells() -> None:
+    wall = [(2, y) for y in range(4)]  # column 2 blocked except its bottom cell (2, 4)
+    result = plan_path((0, 0, 0), [(4, 0)], avoiding(wall), 5, 5)
+    # down 4, right 4, up 4 (turns: right, left, left)
+    assert result.actions == [1, 2, 2, 2, 2, 0, 2, 2, 2, 2, 0, 2, 2, 2, 2]
+    assert result.end == (4, 0, 3)
+    sealed = plan_path((0, 0, 0), [(4, 0)], avoiding([*wall, (2, 4)]), 5, 5)
+    assert not sealed.ok and "(4,0)" in sealed.reason
