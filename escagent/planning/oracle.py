@@ -39,7 +39,7 @@ from typing import Any
 
 from escagent.levels import Level, load_level
 
-from .relaxed import relaxed_tables
+from .relaxed import grade, relaxed_tables
 from .simulator import BUTTON, EMPTY, FALSE_WALL, GOAL, WALL, State, World, forward, from_level
 
 _INF = 1 << 30
@@ -212,7 +212,7 @@ class _Search:
         """The admissible bound of a configuration (see :mod:`.relaxed`), shared by every
         configuration with the same keys, key doors and milestones."""
         carry, _, kc, keys, kd, doors = cfg
-        key = (keys, kd, int(bool(carry or kc)), int(doors != 0))
+        key = (keys, kd, grade(carry, kc), int(doors != 0))
         got = self._bounds.get(key)
         if got is None:
             tables = self._tables.get((keys, kd))
@@ -390,10 +390,13 @@ class _Search:
         max_configs: int = DEFAULT_MAX_CONFIGS,
         beam: int = DEFAULT_BEAM,
         grow: int = 4,
+        prove: bool = False,
     ) -> Plan:
         """The shortest plan from ``state``: exact bounded searches with a growing bound; if one
         touches more than ``max_configs`` object configurations, a beam search of width ``beam``
-        gives a plan that is flagged ``optimal=False`` with the proven ``lower_bound``."""
+        gives a plan that is flagged ``optimal=False`` with the proven ``lower_bound``. With
+        ``prove``, one exact search without budget at the beam plan's length minus one then
+        settles it (minutes and gigabytes on the largest levels)."""
         started = time.perf_counter()
         limit = self.world.max_steps if step_limit is None else step_limit
 
@@ -443,6 +446,24 @@ class _Search:
             bound = min(limit, bound + grow)
         lower = bound - grow + 1 if bound - grow >= h0 else h0
         actions, _, configs = self.bounded(state, limit, beam=beam)
+        if prove:
+            ub = len(actions) if actions is not None else limit + 1
+            shorter, dropped, configs = self.bounded(state, ub - 1)
+            if shorter is not None:  # the bound is at least the optimum: this is the optimum
+                return done(shorter, configurations=configs, bound=ub - 1, lower_bound=len(shorter))
+            if actions is not None:
+                return done(actions, configurations=configs, bound=ub - 1, lower_bound=ub)
+            return done(
+                None,
+                configurations=configs,
+                bound=ub - 1,
+                lower_bound=ub,
+                reason=(
+                    "no action sequence reaches the goal (every reachable state searched)"
+                    if not dropped
+                    else f"no plan within the step limit of {limit}"
+                ),
+            )
         if actions is None:
             return done(
                 None,
@@ -477,11 +498,15 @@ def solve(
     step_limit: int | None = None,
     max_configs: int = DEFAULT_MAX_CONFIGS,
     beam: int = DEFAULT_BEAM,
+    prove: bool = False,
 ) -> Plan:
     """A shortest plan from ``state`` in ``world`` (at most ``step_limit`` steps, default the
     world's ``max_steps``). Check ``plan.optimal``: past ``max_configs`` the plan comes from a beam
-    search and is only an upper bound (``plan.lower_bound`` is proven)."""
-    return _Search(world).solve(state, step_limit=step_limit, max_configs=max_configs, beam=beam)
+    search and is only an upper bound (``plan.lower_bound`` is proven) unless ``prove`` asks for
+    the exact search to settle it however long it takes."""
+    return _Search(world).solve(
+        state, step_limit=step_limit, max_configs=max_configs, beam=beam, prove=prove
+    )
 
 
 def solve_level(level: str | Path | Level, seed: int | None = None, **options: Any) -> Plan:

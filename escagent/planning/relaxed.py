@@ -2,9 +2,11 @@
 
 The relaxed world keeps the agent's pose and turning, and two milestones that only ever switch on:
 
-* ``K`` - "a key is at hand": the agent carries a key or some crate is a key crate. Every live key
-  door is enterable while ``K`` holds (nothing is used up). ``K`` switches on by walking into a live
-  key, or by a push into a live key two cells ahead (a crate absorbing it).
+* ``K`` - a key at hand, in three grades: 0 none; 1 some crate is a key crate; 2 the agent carries
+  a key (or a key crate has opened a door once). Live key doors are enterable at grade 2 (nothing
+  is used up). Walking into a live key gives grade 2; from grade 0 a push into a live key two cells
+  ahead (a crate absorbing it) gives 1; from grade 1 a push into a live key door two cells ahead (a
+  key crate opening it) gives 2.
 * ``P`` - "a button door is open": any button door bit is open (hidden ones too). Every button
   door is enterable while ``P`` holds. ``P`` switches on by a forward move whose cell two ahead is
   a button (a crate pushed onto it).
@@ -24,7 +26,12 @@ from .simulator import BUTTON, DOOR, WALL, World
 INF = 1 << 30
 
 #: (K, P) layers in the order they are computed (each needs the layers it can switch into).
-_LAYERS: tuple[tuple[int, int], ...] = ((1, 1), (1, 0), (0, 1), (0, 0))
+_LAYERS: tuple[tuple[int, int], ...] = ((2, 1), (2, 0), (1, 1), (1, 0), (0, 1), (0, 0))
+
+
+def grade(carrying: int, key_crates: int) -> int:
+    """The ``K`` grade of a real state."""
+    return 2 if carrying else (1 if key_crates else 0)
 
 
 def relaxed_tables(world: World, keys: int, key_doors: int) -> dict[tuple[int, int], list[int]]:
@@ -50,7 +57,7 @@ def relaxed_tables(world: World, keys: int, key_doors: int) -> dict[tuple[int, i
                 return False
             if code == DOOR and not p:
                 return False
-            return not (live_door[c] and not k)
+            return not (live_door[c] and k < 2)
 
         n = n_cells * 4
         dist = [INF] * n
@@ -69,12 +76,15 @@ def relaxed_tables(world: World, keys: int, key_doors: int) -> dict[tuple[int, i
             c2 = ahead2[pose]
             moved = (c1 << 2) | d
             if enterable(c1):
-                if live_key[c1] and not k:
-                    best = min(best, 1 + tables[(1, p)][moved])
+                if live_key[c1] and k < 2:
+                    best = min(best, 1 + tables[(2, p)][moved])
                 else:
                     preds[moved].append(pose)
-            if not k and c2 >= 0 and live_key[c2] and static[c1] != WALL:
-                best = min(best, 1 + tables[(1, p)][pose])  # a crate absorbs the key
+            if k < 2 and c2 >= 0 and static[c1] != WALL:
+                if k == 0 and live_key[c2]:
+                    best = min(best, 1 + tables[(1, p)][pose])  # a crate absorbs the key
+                if k == 1 and live_door[c2]:
+                    best = min(best, 1 + tables[(2, p)][pose])  # a key crate opens the door
             if not p and has_buttons and c2 >= 0 and static[c2] == BUTTON and enterable(c1):
                 best = min(best, 1 + tables[(k, 1)][moved])  # a crate onto the button
             dist[pose] = best

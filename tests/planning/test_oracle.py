@@ -203,3 +203,13 @@ def test_optimal_steps_caches_in_memory_and_on_disk(
     monkeypatch.setattr(oracle, "_MEMORY", {})
     cache.write_text("{not json")
     assert optimal_steps("lvl_1") == 14
+
+
+def test_prove_settles_a_plan_past_the_budget() -> None:
+    world, state = from_level("lvl_12")
+    # beam width 20 finds nothing, 200 a 56-step plan, 500 the optimum: the proof search
+    # settles each case
+    for beam in (20, 200, 500):
+        proven = solve(world, state, max_configs=50, beam=beam, prove=True)
+        assert proven.optimal and proven.steps == 40 == proven.lower_bound, beam
+        assert _reaches_goal("lvl_12", None, proven.actions or [])
