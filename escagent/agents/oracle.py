@@ -27,6 +27,7 @@ class OracleAgent:
         max_steps: the environment's step limit (default: the level's); the plan must fit in it.
         max_configs: the exact search's budget (see :func:`escagent.planning.oracle.solve`).
         beam: the width of the fallback beam search past that budget.
+        prove: settle the beam's plan with an exact search however long it takes.
     """
 
     name = "oracle"
@@ -36,12 +37,14 @@ class OracleAgent:
         max_steps: int | None = None,
         max_configs: int = DEFAULT_MAX_CONFIGS,
         beam: int = DEFAULT_BEAM,
+        prove: bool = False,
     ) -> None:
         if max_configs < 1 or beam < 1:
             raise ValueError("max_configs and beam must be at least 1")
         self.max_steps = max_steps
         self.max_configs = max_configs
         self.beam = beam
+        self.prove = prove
 
     def run(
         self,
@@ -53,7 +56,7 @@ class OracleAgent:
         env = make(level, max_steps=self.max_steps)
         env.reset(seed=seed)
         world, state = from_env(env)
-        plan = solve(world, state, max_configs=self.max_configs, beam=self.beam)
+        plan = solve(world, state, max_configs=self.max_configs, beam=self.beam, prove=self.prove)
         executed: list[int] = []
         events: list[dict[str, object]] = []
         completed = False
@@ -89,7 +92,7 @@ class OracleAgent:
             seconds=time.perf_counter() - started,
             turns=[turn],
             budgets={"max_steps": env.max_steps},
-            config={"max_configs": self.max_configs, "beam": self.beam},
+            config={"max_configs": self.max_configs, "beam": self.beam, "prove": self.prove},
             error=error,
             extra={
                 "oracle_optimal": plan.optimal and plan.solved,
