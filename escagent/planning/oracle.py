@@ -571,26 +571,32 @@ def _parse_entry(value: Any) -> OracleSteps | None:
 
 
 def oracle_steps(
-    level: str | Path | Level, seed: int | None = None, *, disk: bool = True
+    level: str | Path | Level,
+    seed: int | None = None,
+    *,
+    disk: bool = True,
+    prove: bool = False,
 ) -> OracleSteps:
     """The oracle's plan length for ``level`` reset with ``seed``, whether it is proven optimal,
     and the proven lower bound; cached in memory and (with ``disk``) in :func:`cache_path`, a small
-    JSON file (a broken or unwritable file only costs a recomputation)."""
+    JSON file (a broken or unwritable file only costs a recomputation). ``prove`` replaces an
+    unproven entry by a proven one (see :func:`solve`); later calls get the proven entry."""
     lvl = level if isinstance(level, Level) else load_level(level)
     if lvl.random_goal is not None and seed is None:
         raise ValueError(
             f"{lvl.name} draws its goal at reset: give the episode's seed to get its optimal steps"
         )
     key = _cache_key(lvl, seed)
-    if key in _MEMORY:
-        return _MEMORY[key]
+    known = _MEMORY.get(key)
+    if known is not None and (known.optimal or not prove):
+        return known
     path = cache_path() if disk else None
     if path is not None:
         entry = _parse_entry(_read_disk(path).get(key))
-        if entry is not None:
+        if entry is not None and (entry.optimal or not prove):
             _MEMORY[key] = entry
             return entry
-    plan = solve_level(lvl, seed)
+    plan = solve_level(lvl, seed, prove=prove, max_configs=DEFAULT_MAX_CONFIGS, beam=DEFAULT_BEAM)
     entry = OracleSteps(plan.steps, plan.optimal, plan.lower_bound)
     _MEMORY[key] = entry
     if path is not None:
@@ -611,7 +617,7 @@ def oracle_steps(
 
 
 def optimal_steps(
-    level: str | Path | Level, seed: int | None = None, *, disk: bool = True
+    level: str | Path | Level, seed: int | None = None, *, disk: bool = True, prove: bool = False
 ) -> int | None:
     """The oracle's step count for ``level`` reset with ``seed`` (None: unsolvable), cached.
 
@@ -619,7 +625,7 @@ def optimal_steps(
     but lvl_13a and lvl_13b); there it is the best plan found, an upper bound: use
     :func:`oracle_steps` to see ``optimal`` and the proven ``lower_bound``.
     """
-    return oracle_steps(level, seed, disk=disk).steps
+    return oracle_steps(level, seed, disk=disk, prove=prove).steps
 
 
 __all__ = [

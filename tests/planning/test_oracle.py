@@ -213,3 +213,18 @@ def test_prove_settles_a_plan_past_the_budget() -> None:
         proven = solve(world, state, max_configs=50, beam=beam, prove=True)
         assert proven.optimal and proven.steps == 40 == proven.lower_bound, beam
         assert _reaches_goal("lvl_12", None, proven.actions or [])
+
+
+def test_prove_upgrades_a_cached_upper_bound(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("ESCAGENT_ORACLE_CACHE", str(tmp_path / "oracle.json"))
+    monkeypatch.setattr(oracle, "_MEMORY", {})
+    monkeypatch.setattr(oracle, "DEFAULT_MAX_CONFIGS", 50)
+    monkeypatch.setattr(oracle, "DEFAULT_BEAM", 200)
+    rough = oracle_steps("lvl_12")
+    assert not rough.optimal and rough.steps == 56
+    proven = oracle_steps("lvl_12", prove=True)
+    assert proven.optimal and proven.steps == 40
+    monkeypatch.setattr(oracle, "_MEMORY", {})
+    assert oracle_steps("lvl_12") == proven  # from disk, without searching again
