@@ -195,7 +195,12 @@ class Search:
     def __init__(self, world: World) -> None:
         self.world = world
         self.m = _masks(world)
-        self._info: dict[tuple[int, ...], tuple[int, int, _Bound]] = {}
+        # configurations are interned: one hash per new tuple, then small integer ids
+        self._ids: dict[tuple[int, ...], int] = {}
+        self._cfgs: list[tuple[int, ...]] = []
+        self._walk: list[int] = []  # per id: poses the agent may walk onto
+        self._facing: list[int] = []  # per id: poses facing an object
+        self._bnd: list[_Bound] = []  # per id: the admissible bound
         self._bounds: dict[tuple[int, int, int, int], _Bound] = {}
         self._tables: dict[tuple[int, int], dict[tuple[int, int], list[int]]] = {}
 
@@ -218,10 +223,9 @@ class Search:
         """The admissible bound of ``state`` (``_INF``: provably no plan)."""
         return self.bound_of(state[1:]).h[state[0]]
 
-    def info(self, cfg: tuple[int, ...]) -> tuple[int, int, _Bound]:
-        """(poses the agent may walk onto, poses facing an object, the bound) for a
-        configuration."""
-        got = self._info.get(cfg)
+    def intern(self, cfg: tuple[int, ...]) -> int:
+        """The id of a configuration, computing its walk and facing masks and bound once."""
+        got = self._ids.get(cfg)
         if got is not None:
             return got
         w, m = self.world, self.m
@@ -242,15 +246,17 @@ class Search:
         for i, cell in enumerate(w.door_cells):
             if doors >> i & 1:
                 open_doors |= m.spread[cell]
-        walk = (m.walk_static | open_doors) & ~objects
         facing = 0
         for d in range(4):
             s = m.shift[d]
-            dirmask = m.can_move[d]
-            facing |= ((objects >> s) if s > 0 else (objects << -s)) & dirmask
-        got = (walk, facing, self.bound_of(cfg))
-        self._info[cfg] = got
-        return got
+            facing |= ((objects >> s) if s > 0 else (objects << -s)) & m.can_move[d]
+        ident = len(self._cfgs)
+        self._ids[cfg] = ident
+        self._cfgs.append(cfg)
+        self._walk.append((m.walk_static | open_doors) & ~objects)
+        self._facing.append(facing)
+        self._bnd.append(self.bound_of(cfg))
+        return ident
 
     def bounded(
         self, state: State, bound: int, beam: int | None = None, max_configs: int | None = None
@@ -258,63 +264,78 @@ class Search:
         """Shortest plan of length <= ``bound``; (plan or None, whether anything was dropped,
         configurations touched)."""
         m, w = self.m, self.world
-        p0, cfg0 = state[0], state[1:]
+        p0 = state[0]
         if self.h(state) > bound:
             return None, self.h(state) < _INF, 0
-        seen: dict[tuple[int, ...], int] = {cfg0: 1 << p0}
-        layers: list[dict[tuple[int, ...], int]] = [{cfg0: 1 << p0}]
-        parents: dict[tuple[tuple[int, ...], int], tuple[tuple[int, ...], int]] = {}
+        start = self.intern(state[1:])
+        cfgs, walks, facings, bnds, intern = (
+            self._cfgs,
+            self._walk,
+            self._facing,
+            self._bnd,
+            self.intern,
+        )
+        seen: dict[int, int] = {start: 1 << p0}
+        layers: list[dict[int, int]] = [{start: 1 << p0}]
+        parents: dict[tuple[int, int], tuple[int, int]] = {}
         dropped = False
         shift, can_move = m.shift, m.can_move
         keep_l, wrap_l, keep_r, wrap_r, goal = m.keep_l, m.wrap_l, m.keep_r, m.wrap_r, m.goal
         fronts = layers[0]
         for t in range(bound + 1):
-            for cfg, poses in fronts.items():
+            for ident, poses in fronts.items():
                 if poses & goal:
                     p = (poses & goal).bit_length() - 1
-                    return self._unwind(layers, parents, cfg, p, t), dropped, len(seen)
+                    return self._unwind(layers, parents, ident, p, t), dropped, len(seen)
             if t == bound:
                 break
             slack = bound - t - 1
-            nxt: dict[tuple[int, ...], int] = {}
-            for cfg, poses in fronts.items():
-                walk, facing, bnd = self.info(cfg)
+            nxt: dict[int, int] = {}
+            for ident, poses in fronts.items():
+                bnd = bnds[ident]
                 allow = bnd.allow(slack)
                 new = ((poses & keep_l) >> 1) | ((poses & wrap_l) << 3)
                 new |= ((poses & keep_r) << 1) | ((poses & wrap_r) >> 3)
+                walk = walks[ident]
                 for d in range(4):
                     s = shift[d]
                     go = poses & can_move[d]
                     if go:
                         new |= ((go << s) if s > 0 else (go >> -s)) & walk
-                new &= ~seen[cfg]
+                new &= ~seen[ident]
                 if new & ~allow:
                     dropped = dropped or bool(new & bnd.finite & ~allow)
                     new &= allow
                 if new:
-                    seen[cfg] |= new
-                    nxt[cfg] = nxt.get(cfg, 0) | new
-                act = poses & facing
+                    seen[ident] |= new
+                    nxt[ident] = nxt.get(ident, 0) | new
+                act = poses & facings[ident]
+                if not act:
+                    continue
+                cfg = cfgs[ident]
                 while act:
                     low = act & -act
                     act ^= low
                     p = low.bit_length() - 1
                     succ = forward(w, (p, *cfg))  # type: ignore[arg-type]
-                    cfg2 = succ[1:]
                     p2 = succ[0]
-                    if p2 == p and cfg2 == cfg:
-                        continue  # blocked
+                    if succ[1:] == cfg:
+                        if p2 == p:
+                            continue  # blocked
+                        other = ident
+                    else:
+                        other = intern(succ[1:])
                     bit = 1 << p2
-                    bnd2 = self.info(cfg2)[2]
+                    bnd2 = bnds[other]
                     if not bnd2.allow(slack) & bit:
                         dropped = dropped or bool(bnd2.finite & bit)
                         continue
-                    had = seen.get(cfg2, 0)
+                    had = seen.get(other, 0)
                     if had & bit:
                         continue
-                    seen[cfg2] = had | bit
-                    nxt[cfg2] = nxt.get(cfg2, 0) | bit
-                    parents[(cfg2, p2)] = (cfg, p)
+                    seen[other] = had | bit
+                    nxt[other] = nxt.get(other, 0) | bit
+                    parents[(other, p2)] = (ident, p)
             if not nxt:
                 break
             if max_configs is not None and len(seen) > max_configs:
@@ -326,11 +347,11 @@ class Search:
             fronts = nxt
         return None, dropped, len(seen)
 
-    def _progress(self, item: tuple[tuple[int, ...], int]) -> tuple[int, ...]:
+    def _progress(self, item: tuple[int, int]) -> tuple[int, ...]:
         """Beam order (smaller first): objects used up, key crates made, buttons pressed, then
         the nearest pose to the goal. Only for the upper-bound search, never for the exact one."""
-        cfg, poses = item
-        carry, crates, kc, _, kd, _ = cfg
+        ident, poses = item
+        carry, crates, kc, _, kd, _ = self._cfgs[ident]
         pressed = (crates & self.world.button_mask).bit_count()
         gone = len(self.world.key_door_cells) - kd.bit_count()
         nearest = min(self.m.h[p] for p in _bits(poses, 8))
@@ -338,9 +359,9 @@ class Search:
 
     def _unwind(
         self,
-        layers: list[dict[tuple[int, ...], int]],
-        parents: dict[tuple[tuple[int, ...], int], tuple[tuple[int, ...], int]],
-        cfg: tuple[int, ...],
+        layers: list[dict[int, int]],
+        parents: dict[tuple[int, int], tuple[int, int]],
+        cfg: int,
         p: int,
         depth: int,
     ) -> list[int]:
@@ -361,7 +382,7 @@ class Search:
                 ((cell << 2) | ((d + 3) & 3), 1),  # was facing one step anticlockwise: turned right
                 ((cell << 2) | ((d + 1) & 3), 0),
             ]
-            if behind >= 0 and self.info(cfg)[0] >> p & 1:  # walked in from behind
+            if behind >= 0 and self._walk[cfg] >> p & 1:  # walked in from behind
                 options.append(((behind << 2) | d, 2))
             for q, action in options:
                 if poses >> q & 1:
