@@ -15,12 +15,15 @@ returns an interrupted result. The workers' own output (llama.cpp's log lines, p
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
-import queue
+import pickle
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
@@ -149,8 +152,24 @@ def run_sweep(
     return result
 
 
+@dataclass
+class _Worker:
+    """One worker process, its pipe, and the unit it is playing (``index``: cells reported)."""
+
+    proc: Any
+    conn: Any
+    unit: tuple[int, list[Cell]] | None = None
+    index: int = 0
+
+
 class _Pool:
-    """Worker processes over one task queue; respawns a worker that died mid-unit."""
+    """Worker processes, each fed one unit at a time over its own pipe.
+
+    The main process always knows which unit each worker holds and how many of its cells were
+    reported, so when a worker dies (its pipe reaches end-of-file without a goodbye, e.g. a native
+    library crashed) the cell it was playing is known exactly, recorded as a ``worker_died``
+    failure, and a replacement worker takes the remaining units.
+    """
 
     def __init__(
         self,
@@ -163,29 +182,23 @@ class _Pool:
         self.ctx = mp.get_context("spawn")
         self.config = config
         self.db_path = db_path
-        self.tasks: Any = self.ctx.Queue()
-        self.results: Any = self.ctx.Queue()
-        self.units = {i: unit for i, unit in enumerate(todo)}
-        self.open_units = set(self.units)
-        self.current: dict[int, tuple[int, str | None]] = {}  # worker -> (unit, cell key)
-        for i, unit in self.units.items():
-            self.tasks.put((i, [c.to_json() for c in unit], {c.key: attempts[c.key] for c in unit}))
-        self.procs: dict[int, Any] = {}
+        self.attempts = attempts
+        self.pending: deque[tuple[int, list[Cell]]] = deque(enumerate(todo))
+        self.workers: dict[int, _Worker] = {}
         self._next_id = 0
         for _ in range(size):
-            self.tasks.put(None)
             self._spawn()
 
     def _spawn(self) -> None:
         worker = self._next_id
         self._next_id += 1
+        ours, theirs = self.ctx.Pipe(duplex=True)
         proc = self.ctx.Process(
             target=worker_main,
             args=(
                 worker,
                 os.getpid(),
-                self.tasks,
-                self.results,
+                theirs,
                 str(self.db_path),
                 str(self.db_path.parent.resolve()),
                 list(self.config.failure_kinds),
@@ -195,54 +208,69 @@ class _Pool:
             name=f"escagent-sweep-{worker}",
         )
         proc.start()
-        self.procs[worker] = proc
+        theirs.close()  # so that the worker's death is an end-of-file on ours
+        self.workers[worker] = _Worker(proc, ours)
+        self._feed(worker)
+
+    def _feed(self, worker: int) -> None:
+        w = self.workers[worker]
+        if not self.pending:
+            w.unit = None
+            with contextlib.suppress(OSError):
+                w.conn.send(None)  # no more work: the worker exits
+            return
+        unit_id, cells = self.pending.popleft()
+        w.unit, w.index = (unit_id, cells), 0
+        attempts = {c.key: self.attempts.get(c.key, 1) for c in cells}
+        w.conn.send((unit_id, [c.to_json() for c in cells], attempts))
 
     def messages(self) -> Any:
-        """Yield (kind, cell key, info) until every unit has ended."""
-        while self.open_units:
-            try:
-                kind, worker, unit, key, info = self.results.get(timeout=_POLL_S)
-            except queue.Empty:
-                yield from self._reap()
-                if not self.procs and self.open_units:
-                    return  # every worker is gone and nothing can finish the rest
-                continue
-            if kind == "begin":
-                self.current[worker] = (unit, key)
-            elif kind == "end":
-                self.current.pop(worker, None)
-                self.open_units.discard(unit)
-            yield kind, key, info
+        """Yield (kind, cell key, info) until every worker is done."""
+        while self.workers:
+            by_conn = {w.conn: i for i, w in self.workers.items()}
+            for conn in wait(list(by_conn), timeout=_POLL_S):
+                worker = by_conn[conn]
+                w = self.workers[worker]
+                try:
+                    kind, _unit, key, info = w.conn.recv()
+                except (EOFError, OSError, pickle.UnpicklingError):
+                    yield from self._gone(worker)
+                    continue
+                if kind in ("done", "failed"):
+                    w.index += 1
+                elif kind == "end":
+                    self._feed(worker)
+                    continue
+                yield kind, key, info
 
-    def _reap(self) -> Any:
-        """Notice workers that died; report the cell each was playing and replace it."""
-        for worker, proc in list(self.procs.items()):
-            if proc.is_alive():
-                continue
-            proc.join()
-            del self.procs[worker]
-            unit, key = self.current.pop(worker, (None, None))
-            if unit is None:
-                continue  # it ended normally (after its sentinel) or never started a unit
-            self.open_units.discard(unit)
-            reason = f"worker process died (exit code {proc.exitcode}) while playing this episode"
-            if key is not None:
-                store = EpisodeStore(self.db_path)
-                cell = next(c for c in self.units[unit] if c.key == key)
+    def _gone(self, worker: int) -> Any:
+        """A worker's pipe closed: a normal exit after its last unit, or a death mid-unit."""
+        w = self.workers.pop(worker)
+        w.conn.close()
+        w.proc.join(timeout=10)
+        if w.unit is None:
+            return
+        _, cells = w.unit
+        if w.index < len(cells):
+            cell = cells[w.index]
+            reason = f"worker process died (exit code {w.proc.exitcode}) while playing this episode"
+            store = EpisodeStore(self.db_path)
+            try:
                 store.add_failure(cell, "worker_died", reason)
+            finally:
                 store.close()
-            yield "worker_died", key, {"kind": "worker_died", "reason": reason}
-            self._spawn()  # takes over the dead worker's unused sentinel
+            yield "worker_died", cell.key, {"kind": "worker_died", "reason": reason}
+        if self.pending:
+            self._spawn()
 
     def stop(self) -> None:
-        for proc in self.procs.values():
-            if proc.is_alive():
-                proc.terminate()
-        for proc in self.procs.values():
-            proc.join(timeout=10)
-            if proc.is_alive():
-                proc.kill()
-                proc.join(timeout=5)
-        for q in (self.tasks, self.results):
-            q.cancel_join_thread()
-            q.close()
+        for w in self.workers.values():
+            if w.proc.is_alive():
+                w.proc.terminate()
+        for w in self.workers.values():
+            w.proc.join(timeout=10)
+            if w.proc.is_alive():
+                w.proc.kill()
+                w.proc.join(timeout=5)
+            w.conn.close()
+        self.workers.clear()

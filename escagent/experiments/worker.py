@@ -24,7 +24,7 @@ import sys
 import time
 import traceback
 from collections import OrderedDict
-from multiprocessing.queues import Queue
+from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
@@ -185,14 +185,15 @@ def redirect_output(log_path: str) -> None:
 def worker_main(
     worker: int,
     parent_pid: int,
-    tasks: Queue[Any],
-    results: Queue[Any],
+    conn: Connection,
     db_path: str,
     run_dir: str,
     failure_kinds: list[str],
     log_path: str | None = None,
 ) -> None:
-    """Process entry point: take units from ``tasks`` until ``None``; report on ``results``."""
+    """Process entry point: play the units the main process sends over ``conn`` (until ``None``
+    or the pipe closes) and report every cell on it; sends are synchronous, so a message sent
+    is in the pipe even if this process dies right after."""
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles Ctrl-C
     if log_path:
@@ -202,20 +203,22 @@ def worker_main(
     runner = CellRunner(store, run_dir, set(failure_kinds), worker)
     try:
         while True:
-            item = tasks.get()
+            try:
+                item = conn.recv()
+            except (EOFError, OSError):
+                break  # the main process is gone
             if item is None:
                 break
             unit_id, cells, attempts = item
             for data in cells:
-                if os.getppid() != parent_pid:
-                    os._exit(1)
                 cell = Cell.from_json(data)
-                results.put(("begin", worker, unit_id, cell.key, {}))
+                conn.send(("begin", unit_id, cell.key, {}))
                 status, info = runner.play(cell, attempts.get(cell.key, 1))
-                results.put((status, worker, unit_id, cell.key, info))
+                conn.send((status, unit_id, cell.key, info))
                 if status == "failed":
                     break
-            results.put(("end", worker, unit_id, None, {}))
+            conn.send(("end", unit_id, None, {}))
     finally:
         store.close()
+        conn.close()
         sys.stdout.flush()

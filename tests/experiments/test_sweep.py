@@ -183,3 +183,19 @@ def test_cli_lists_shipped_configs() -> None:
 
 def test_load_config_by_shipped_name() -> None:
     assert load_config("thesis-lvl5-variants").seed_list == list(range(80))
+
+
+def test_a_dying_worker_is_recorded_and_replaced(tmp_path: Path) -> None:
+    data = small_grid(levels=["lvl_1", "lvl_3", "lvl_5"], seeds=[0, 1, 2])
+    data["agents"] = [{"name": "tests.experiments.crash_agent:CrashingAgent", "label": "crash"}]
+    data["axes"] = {}
+    config = parse_config(data)
+    db = tmp_path / "crash.sqlite"
+    result = run_sweep(config, db, workers=2)
+    assert result.finished == 6 and result.failed == 3  # lvl_3 killed its worker each time
+    assert {kind for _, kind, _ in result.failures} == {"worker_died"}
+    assert all("exit code 3" in reason for _, _, reason in result.failures)
+    store = EpisodeStore(db)
+    assert store.count() == 6 and {r["level"] for r in store.episodes()} == {"lvl_1", "lvl_5"}
+    assert set(store.failure_counts().values()) == {1}
+    store.close()
