@@ -424,6 +424,24 @@ def print_world_model(record: Any, level: str) -> None:
     console.print(record.extra["world_model"] or "(empty)", markup=False)
 
 
+def with_cache(
+    agent: str, factory: Any, options: dict[str, Any], path: Path, mode: str
+) -> dict[str, Any]:
+    """Options with the agent's backend built now and wrapped in the record/replay cache."""
+    from escagent.backends import DEFAULT_BACKEND, CachedBackend, make_backend
+
+    if "backend" not in agent_parameters(factory):
+        raise OptionError(f"agent {agent!r} makes no model calls; --cache does not apply")
+    out = dict(options)
+    kwargs = dict(out.pop("backend_options", None) or {})
+    model = out.pop("model", None)
+    if model is not None:
+        kwargs["model"] = model
+    inner = make_backend(str(out.get("backend") or DEFAULT_BACKEND), **kwargs)
+    out["backend"] = CachedBackend(inner, path, mode)  # type: ignore[arg-type]
+    return out
+
+
 def save_episode(record: Any, level: str, folder: Path) -> list[Path]:
     """Write the full record and a GIF of the episode into ``folder``."""
     from escagent.media import save_gif
@@ -461,6 +479,13 @@ def run(
     save: Path | None = typer.Option(
         None, "--save", help="Save the episode in this folder: record.json and episode.gif."
     ),
+    cache: Path | None = typer.Option(
+        None,
+        "--cache",
+        help="Record/replay model calls in this SQLite file (a re-run with "
+        "--cache-mode read makes no model call and reproduces the episode).",
+    ),
+    cache_mode: str = typer.Option("read-write", help="off | read | write | read-write."),
     agent_options: bool = typer.Option(
         False, "--agent-options", help="List the chosen agent's own options and exit."
     ),
@@ -486,6 +511,8 @@ def run(
             "--max-steps": max_steps,
         }
         options.update(common_options(agent, factory, given))
+        if cache is not None:
+            options = with_cache(agent, factory, options, cache, cache_mode)
         try:
             instance = factory(**options)
         except TypeError as err:  # e.g. a required option missing

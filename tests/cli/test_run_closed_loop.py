@@ -158,3 +158,34 @@ def test_curriculum_carries_one_memory_across_levels(tmp_path: Path) -> None:
     assert (first["level"], second["level"]) == ("lvl_1", "lvl_3")
     assert first["discoveries"] == ["passable(brown)"] and second["discoveries"] == []
     assert second["world_model_recall"] > 0  # lvl_3 starts with what lvl_1 verified
+
+
+def test_cache_replays_an_episode_without_model_calls(tmp_path: Path) -> None:
+    cache = str(tmp_path / "calls.db")
+    args = [
+        "--agent",
+        "feedback",
+        "--level",
+        "lvl_1",
+        "--backend",
+        "random",
+        "--llm-calls",
+        "3",
+        "--seed",
+        "4",
+        "--json",
+        "--no-png",
+        "--cache",
+        cache,
+    ]
+    first = invoke(*args, "--cache-mode", "write")
+    assert first.exit_code == 0, first.output
+    again = invoke(*args, "--cache-mode", "read")
+    assert again.exit_code == 0, again.output
+    a = json.loads(first.output.strip().splitlines()[-1])
+    b = json.loads(again.output.strip().splitlines()[-1])
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b and a["llm_calls"] == 3
+    # a different seed is not in the cache: read mode refuses to call the model
+    missing = invoke(*[x if x != "4" else "5" for x in args], "--cache-mode", "read")
+    assert missing.exit_code == 1 and "cache" in missing.output.lower()
