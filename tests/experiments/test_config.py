@@ -133,7 +133,7 @@ EXPECTED_SIZES = {
     "thesis-single-shot": 432,
     "thesis-single-shot-embedded": 144,
     "thesis-lvl5-variants": 400,
-    "agents-compare": 180,
+    "agents-compare": 480,
     "curriculum": 30,
 }
 
