@@ -5,9 +5,10 @@ which have failed ``max_attempts`` times and are given up. :func:`run_sweep` sta
 (``spawn`` processes, see :mod:`.worker`), feeds them the open units and reports every status
 message to an ``on_event`` callback (the CLI draws the progress bar from it).
 
-Why it is safe to kill: every episode row is committed by the worker the moment the episode ends,
-with ``INSERT OR IGNORE`` on the cell key; the plan of a re-run is computed from what is committed.
-An episode that was running when the sweep died is simply run again. Workers die with the main
+Why it is safe to kill: every episode row is committed (by the main process, the only writer) the
+moment its worker reports it, with ``INSERT OR IGNORE`` on the cell key, one transaction per row;
+the plan of a re-run is computed from what is committed. An episode that was running, or finished
+but not yet committed, when the sweep died is simply run again. Workers die with the main
 process (``PR_SET_PDEATHSIG``), so a ``kill -9`` leaves none behind. Ctrl-C stops the workers and
 returns an interrupted result. The workers' own output (llama.cpp's log lines, prints) goes to
 ``<db>.workers.log`` beside the database, so the terminal shows only the progress display.
@@ -184,6 +185,7 @@ class _Pool:
         self.db_path = db_path
         self.attempts = attempts
         self.pending: deque[tuple[int, list[Cell]]] = deque(enumerate(todo))
+        self.store = EpisodeStore(db_path)
         self.workers: dict[int, _Worker] = {}
         self._next_id = 0
         for _ in range(size):
@@ -199,7 +201,6 @@ class _Pool:
                 worker,
                 os.getpid(),
                 theirs,
-                str(self.db_path),
                 str(self.db_path.parent.resolve()),
                 list(self.config.failure_kinds),
                 str(worker_log(self.db_path)),
@@ -236,8 +237,13 @@ class _Pool:
                 except (EOFError, OSError, pickle.UnpicklingError):
                     yield from self._gone(worker)
                     continue
-                if kind in ("done", "failed"):
+                if kind in ("done", "failed") and w.unit is not None:
+                    cell = w.unit[1][w.index]
                     w.index += 1
+                    if kind == "done":
+                        info["inserted"] = self.store.add_episode(info.pop("row"))
+                    else:
+                        info["attempt"] = self.store.add_failure(cell, info["kind"], info["reason"])
                 elif kind == "end":
                     self._feed(worker)
                     continue
@@ -254,11 +260,7 @@ class _Pool:
         if w.index < len(cells):
             cell = cells[w.index]
             reason = f"worker process died (exit code {w.proc.exitcode}) while playing this episode"
-            store = EpisodeStore(self.db_path)
-            try:
-                store.add_failure(cell, "worker_died", reason)
-            finally:
-                store.close()
+            self.store.add_failure(cell, "worker_died", reason)
             yield "worker_died", cell.key, {"kind": "worker_died", "reason": reason}
         if self.pending:
             self._spawn()
@@ -274,3 +276,4 @@ class _Pool:
                 w.proc.join(timeout=5)
             w.conn.close()
         self.workers.clear()
+        self.store.close()

@@ -1,8 +1,8 @@
-"""What a sweep worker process does: build agents, play cells, score and store the episodes.
+"""What a sweep worker process does: build agents, play cells, score the episodes.
 
-Workers write their own rows into the sweep database (SQLite in WAL mode takes the few concurrent
-writers a sweep has; each row is one transaction) and send the main process only short status
-messages, so a finished episode is on disk the moment it is done.
+A worker sends each finished episode's database row to the main process over its pipe, and the
+main process, the database's only writer, inserts it at once (one transaction per row). A single
+writer avoids SQLite's lock waits, which made two writing workers slower than one.
 
 An attempt *fails*, instead of giving an episode, when the agent raises, or when one of its LLM
 calls ended with an error kind listed in the config's ``failure_kinds`` (default: the backend
@@ -31,7 +31,7 @@ from typing import Any
 from escagent.types import EpisodeRecord
 
 from .grid import Cell, resolve_options
-from .store import EpisodeStore, cell_row
+from .store import cell_row
 
 #: Agent options naming a file the agent keeps its memory in; snapshotted before each curriculum
 #: step so an interrupted step restarts from the memory it began with.
@@ -125,28 +125,33 @@ def prepare_memory(options: dict[str, Any], position: int) -> None:
 class CellRunner:
     """Builds (and caches) agents and plays cells in one process."""
 
-    def __init__(self, store: EpisodeStore, run_dir: str, failure_kinds: set[str], worker: int):
-        self.store = store
+    def __init__(self, run_dir: str, failure_kinds: set[str], worker: int) -> None:
         self.run_dir = run_dir
         self.failure_kinds = failure_kinds
         self.worker = worker
         self._agents: OrderedDict[str, Any] = OrderedDict()
 
     def agent(self, cell: Cell, options: dict[str, Any]) -> Any:
+        from escagent.agents.base import AGENTS, make_agent
+
         from .config import resolve_factory
 
         key = json.dumps([cell.agent, options], sort_keys=True, default=str)
         if key in self._agents:
             self._agents.move_to_end(key)
             return self._agents[key]
-        agent = resolve_factory(cell.agent)(**options)
+        if cell.agent in AGENTS:
+            agent = make_agent(cell.agent, **options)
+        else:  # a "module:Factory" import path
+            agent = resolve_factory(cell.agent)(**options)
         self._agents[key] = agent
         while len(self._agents) > _AGENT_CACHE_SIZE:
             self._agents.popitem(last=False)
         return agent
 
     def play(self, cell: Cell, attempt: int) -> tuple[str, dict[str, Any]]:
-        """Play one cell and store the outcome: ("done", {...}) or ("failed", {...})."""
+        """Play one cell: ``("done", {"completed", "row"})`` with the ``episodes`` row to store,
+        or ``("failed", {"kind", "reason"})``."""
         from escagent.backends import BackendUnavailable
 
         options = resolve_options(cell.options, self.run_dir, cell.chain, cell.key)
@@ -155,20 +160,15 @@ class CellRunner:
                 prepare_memory(options, cell.position)
             record = self.agent(cell, options).run(cell.level, seed=cell.seed)
         except BackendUnavailable as err:
-            return self._fail(cell, "backend_unavailable", str(err))
+            return "failed", {"kind": "backend_unavailable", "reason": str(err)}
         except Exception as err:
             tail = "".join(traceback.format_exception(err)[-3:]).strip()
-            return self._fail(cell, "exception", f"{type(err).__name__}: {err}\n{tail}")
+            return "failed", {"kind": "exception", "reason": f"{type(err).__name__}: {err}\n{tail}"}
         failure = failure_of(record, self.failure_kinds)
         if failure is not None:
-            return self._fail(cell, *failure)
+            return "failed", {"kind": failure[0], "reason": failure[1]}
         row = episode_row(cell, record, attempt, self.worker)
-        inserted = self.store.add_episode(row)
-        return "done", {"completed": record.completed, "inserted": inserted}
-
-    def _fail(self, cell: Cell, kind: str, reason: str) -> tuple[str, dict[str, Any]]:
-        attempt = self.store.add_failure(cell, kind, reason)
-        return "failed", {"kind": kind, "reason": reason, "attempt": attempt}
+        return "done", {"completed": record.completed, "row": row}
 
 
 def redirect_output(log_path: str) -> None:
@@ -186,7 +186,6 @@ def worker_main(
     worker: int,
     parent_pid: int,
     conn: Connection,
-    db_path: str,
     run_dir: str,
     failure_kinds: list[str],
     log_path: str | None = None,
@@ -199,8 +198,7 @@ def worker_main(
     if log_path:
         redirect_output(log_path)
         print(f"worker {worker} (pid {os.getpid()}) started at {time.ctime()}", flush=True)
-    store = EpisodeStore(db_path)
-    runner = CellRunner(store, run_dir, set(failure_kinds), worker)
+    runner = CellRunner(run_dir, set(failure_kinds), worker)
     try:
         while True:
             try:
@@ -219,6 +217,5 @@ def worker_main(
                     break
             conn.send(("end", unit_id, None, {}))
     finally:
-        store.close()
         conn.close()
         sys.stdout.flush()
