@@ -216,6 +216,13 @@ def _run(config: Any, db_path: Path, workers: int, retry_failed: bool, source: s
         console.print(f"[red]stopped[/]: the backend is unavailable: {result.aborted}")
         return 1
     left = total - counts["done"]
+    if result.failed:
+        from escagent.experiments.runner import worker_log
+
+        console.print(
+            f"failure reasons: the failures table of {db_path}; worker output: "
+            f"{worker_log(db_path)}"
+        )
     console.print(
         f"{config.name}: {result.finished} episodes in {result.seconds:.1f}s, "
         f"{result.failed} failed attempt(s); {counts['done']}/{total} done"

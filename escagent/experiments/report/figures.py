@@ -30,17 +30,18 @@ def _pyplot() -> Any:
 
 
 def rates_figure(rows: Sequence[GroupRow], metric: str, path: Path, title: str) -> Path | None:
-    """Grouped bars (one per agent) with Wilson error bars per value of the axis, and the
-    thesis' LLM / PPO / human numbers for that value as markers."""
+    """Grouped bars (one per agent) with Wilson error bars per value of the axis, a short black
+    line on each bar for the same episodes scored by the thesis' rules (what the thesis' numbers
+    count), and the thesis' LLM / PPO / human numbers for that value as markers."""
     if not rows:
         return None
     plt = _pyplot()
     values = list(dict.fromkeys(r.value for r in rows))
     agents = list(dict.fromkeys(r.agent for r in rows))
-    width = 0.8 / max(len(agents), 1)
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(values) + 2), 4.2))
+    width = 0.8 / (len(agents) + 1)  # one slot per agent, the last one for the thesis' markers
+    fig, ax = plt.subplots(figsize=(max(7.5, 1.1 * len(values) + 3.5), 4.2))
     for i, agent in enumerate(agents):
-        xs, ys, lo, hi = [], [], [], []
+        xs, ys, lo, hi, thesis_rule = [], [], [], [], []
         for j, value in enumerate(values):
             row = next((r for r in rows if r.agent == agent and r.value == value), None)
             if row is None:
@@ -50,7 +51,18 @@ def rates_figure(rows: Sequence[GroupRow], metric: str, path: Path, title: str) 
             ys.append(rate.rate)
             lo.append(rate.rate - rate.low)
             hi.append(rate.high - rate.rate)
+            thesis_rule.append(row.rate(f"thesis_{metric}").rate)
         ax.bar(xs, ys, width * 0.92, yerr=[lo, hi], capsize=3, label=agent or "ours", alpha=0.85)
+        ax.plot(
+            xs,
+            thesis_rule,
+            marker="_",
+            markersize=max(8.0, 60 * width),
+            color="black",
+            linestyle="none",
+            markeredgewidth=2,
+            label="ours, thesis rule" if i == 0 else None,
+        )
     drawn: set[str] = set()
     for j, value in enumerate(values):
         anchors = next(r.anchors for r in rows if r.value == value)
@@ -63,11 +75,11 @@ def rates_figure(rows: Sequence[GroupRow], metric: str, path: Path, title: str) 
                 continue
             marker, colour = ANCHOR_STYLE[source]
             ax.plot(
-                [j + (offset - 1) * 0.12],
+                [j - 0.4 + width * (len(agents) + 0.5) + (offset - 1) * width * 0.3],
                 [value_],
                 marker=marker,
                 color=colour,
-                markersize=8,
+                markersize=11 if marker == "*" else 8,
                 linestyle="none",
                 markeredgecolor="white",
                 label=source if source not in drawn else None,
@@ -80,7 +92,7 @@ def rates_figure(rows: Sequence[GroupRow], metric: str, path: Path, title: str) 
     ax.set_ylim(0, 1.05)
     ax.set_ylabel(f"{metric} rate (95% Wilson CI)")
     ax.set_title(title)
-    ax.legend(fontsize=8, loc="upper right", framealpha=0.8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.8)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
