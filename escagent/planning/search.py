@@ -37,7 +37,7 @@ _INF = 1 << 30
 #: Exact-search budget (object configurations touched by one bounded search; lvl_12 needs ~4,000).
 DEFAULT_MAX_CONFIGS = 20_000
 #: Width of the fallback beam search (configurations kept per depth).
-DEFAULT_BEAM = 2000
+DEFAULT_BEAM = 3000
 
 
 class _Budget(Exception):
