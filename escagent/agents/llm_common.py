@@ -75,9 +75,9 @@ class LazyBackend:
 def gold_world_model(level_name: str) -> str:
     """The thesis' gold NLWM for a level as sentences, or (for levels the thesis gave none) the
     level's gold rules in escagent's rule vocabulary rendered as sentences."""
-    from escagent import prompts
+    from escagent.prompts import load_data
 
-    statements = prompts.load_data("thesis/nlwm_gold.json")["levels"].get(
+    statements = load_data("thesis/nlwm_gold.json")["levels"].get(
         level_name.removesuffix("_rand")
     )
     if statements:

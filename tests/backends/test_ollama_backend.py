@@ -13,11 +13,12 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from .ollama_standin import Behaviour, StandIn, standin_server
 from pydantic import BaseModel, Field
 
 from escagent.backends import BackendUnavailable, CallOptions, ChatMessage
 from escagent.backends.ollama import OllamaBackend, availability
+
+from .ollama_standin import Behaviour, StandIn, standin_server
 
 
 class Move(BaseModel):

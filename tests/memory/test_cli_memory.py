@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 from escagent.levels import load_level
 from escagent.memory import Memory
-from .memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
 from typer.testing import CliRunner
 
 from escagent.cli import app
+
+from .memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
 
 runner = CliRunner()
 

@@ -19,8 +19,9 @@ from escagent.memory import (
     parse_rule,
 )
 from escagent.memory.store import SCHEMA_VERSION
-from .memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
 from sqlite_utils import Database
+
+from .memory_helpers import INTO_BROWN, ONTO_BUTTON, run_memory
 
 WORKERS = 4
 WRITES = 40

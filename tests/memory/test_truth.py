@@ -10,9 +10,10 @@ import pytest
 from escagent.levels import parse_level
 from escagent.memory import Rule, RuleKind, evidence, holds, induce
 from escagent.memory.truth import push_outcome, walk_outcome
-from .memory_helpers import TWO_BUTTONS, corridor, play
 
 from escagent import vocab
+
+from .memory_helpers import TWO_BUTTONS, corridor, play
 
 COLOUR = vocab.COLOUR_OF_LETTER
 WALK_LETTERS = "wgfpdkt"

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 from escagent.levels import load_level, parse_level
 from escagent.memory import Memory, Policy, RuleSyntaxError, parse_rule
+
 from .memory_helpers import INTO_BROWN, ONTO_BUTTON, TWO_BUTTONS, corridor, run_memory
 
 F = 2
