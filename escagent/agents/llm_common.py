@@ -77,9 +77,7 @@ def gold_world_model(level_name: str) -> str:
     level's gold rules in escagent's rule vocabulary rendered as sentences."""
     from escagent.prompts import load_data
 
-    statements = load_data("thesis/nlwm_gold.json")["levels"].get(
-        level_name.removesuffix("_rand")
-    )
+    statements = load_data("thesis/nlwm_gold.json")["levels"].get(level_name.removesuffix("_rand"))
     if statements:
         return "\n".join(f"- {text}" for text in statements.values())
     from escagent.memory.gold import gold_text
