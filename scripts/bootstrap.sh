@@ -11,4 +11,6 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
 export CMAKE_ARGS="${CMAKE_ARGS:--DGGML_NATIVE=OFF -DGGML_AVX2=ON -DGGML_FMA=ON -DGGML_F16C=ON}"
-.venv/bin/python -m pip install --quiet --editable ".[dev]"
+# EXTRAS: which optional extras to install besides the package (the test command adds "rl", the
+# PPO baseline: torch 2.13.0 CPU, which this machine kind keeps on disk, and stable-baselines3).
+.venv/bin/python -m pip install --quiet --editable ".[${EXTRAS:-dev}]"
