@@ -26,8 +26,21 @@ from escagent.agents import make_agent
 from escagent.planning.oracle import solve_level
 
 #: Agent rows: label -> (registered agent name, options). Add explorer / feedback rows here.
+#: The closed-loop rows share one budget (300 environment steps, 6 planner calls), so the embedded
+#: model is compared with a random-choice planner in the same loop and with the LLM-free explorer.
+_LOOP = {"env_steps": 300, "llm_calls": 6, "chunk": 4, "max_tokens": 96, "retries": 0}
+_GEMMA = {**_LOOP, "backend_options": {"n_threads": 1}}
 AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
     "random": ("random", {}),
+    "random-300": ("random", {"max_steps": 300}),
+    "explorer": ("explorer", {"memory_db": ":memory:", "max_steps": 300}),
+    "feedback-random-planner": ("feedback", {**_LOOP, "backend": "random"}),
+    "feedback-gemma": ("feedback", _GEMMA),
+    "discovery-random-planner": (
+        "discovery",
+        {**_LOOP, "backend": "random", "memory_db": ":memory:"},
+    ),
+    "discovery-gemma": ("discovery", {**_GEMMA, "memory_db": ":memory:"}),
 }
 
 
