@@ -194,3 +194,27 @@ class CachedBackend(Backend):
 
     def __repr__(self) -> str:
         return f"CachedBackend({self.inner!r}, mode={self.mode!r})"
+
+
+def cached(
+    inner: str = "llamacpp",
+    path: str | Path = "llm-cache.sqlite",
+    mode: CacheMode = "read-write",
+    **inner_options: Any,
+) -> CachedBackend:
+    """The ``cached`` backend: any named backend behind the record/replay cache, so configs and
+    the CLI can switch caching on by name, e.g. a sweep's model entry
+    ``{backend: cached, backend_options: {inner: llamacpp, path: runs/calls.sqlite, mode: read}}``;
+    other options (``model`` included) go to the inner backend."""
+    from .registry import make_backend
+
+    return CachedBackend(make_backend(inner, **inner_options), path, mode)
+
+
+def availability(inner: str = "llamacpp", **options: Any) -> tuple[bool, str]:
+    """Usable when the inner backend is."""
+    from .registry import check_backend
+
+    options = {k: v for k, v in options.items() if k not in ("path", "mode")}
+    usable, reason = check_backend(inner, **options)
+    return usable, f"record/replay cache around {inner}: {reason}"

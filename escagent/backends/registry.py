@@ -34,6 +34,7 @@ BUILTIN_BACKENDS: dict[str, str] = {
     "langchain": "escagent.backends.langchain:LangChainBackend",
     "scripted": "escagent.backends.scripted:ScriptedBackend",
     "random": "escagent.backends.random_choice:RandomChoiceBackend",
+    "cached": "escagent.backends.cache:cached",
 }
 
 
