@@ -54,6 +54,8 @@ _METRICS: dict[str, type] = {
     "interaction": str,
     "thesis_completed": int,
     "thesis_interacted": int,
+    "world_model_precision": float,
+    "world_model_recall": float,
     "steps": int,
     "llm_calls": int,
     "input_tokens": int,

@@ -73,6 +73,9 @@ def episode_row(
         "interaction": json.dumps(metrics.interaction, sort_keys=True),
         "thesis_completed": int(thesis.completed),
         "thesis_interacted": int(thesis.interaction),
+        # memory agents (discovery, explorer): the world model against the level's gold rules
+        "world_model_precision": record.extra.get("world_model_precision"),
+        "world_model_recall": record.extra.get("world_model_recall"),
         "steps": record.steps,
         "llm_calls": record.llm_calls,
         "input_tokens": record.input_tokens,

@@ -27,7 +27,15 @@ from .comparisons import comparisons_table
 from .data import AXES, Episode, attach_optimal, load_episodes
 from .figures import axis_title, cost_figure, rates_figure, steps_ratio_figure
 from .media import episode_gifs, overlays
-from .tables import efficiency_table, group_rows, headline, markdown_table, rates_table, write_table
+from .tables import (
+    efficiency_table,
+    group_rows,
+    headline,
+    markdown_table,
+    rates_table,
+    world_model_table,
+    write_table,
+)
 
 __all__ = ["Report", "ReportError", "build_report", "load_episodes"]
 
@@ -106,6 +114,9 @@ def build_report(
             if made:
                 report.figures.append(made)
     report.tables.append(efficiency_table(tables_dir, episodes, note))
+    world_models = world_model_table(tables_dir, episodes)
+    if world_models:
+        report.tables.append(world_models)
     compared = comparisons_table(tables_dir, episodes)
     if compared:
         report.tables.append(compared)

@@ -10,6 +10,7 @@ thesis' numbers count.
 from __future__ import annotations
 
 import csv
+import json
 import statistics
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Sequence
@@ -243,6 +244,53 @@ def efficiency_table(folder: Path, episodes: Sequence[Episode], note: str | None
     headers = list(rows[0]) if rows else ["agent"]
     write_table(folder, "efficiency", "Efficiency", rows, headers, md, notes)
     return folder / "efficiency.md"
+
+
+def world_model_table(folder: Path, episodes: Sequence[Episode]) -> Path | None:
+    """Mean precision and recall of the memory agents' world models against each level's gold
+    rules, by agent, condition and level (None when no episode had a memory)."""
+    groups: dict[tuple[str, str, str], list[tuple[float | None, float]]] = {}
+    for e in episodes:
+        extra = json.loads(e.record_json).get("extra", {}) if e.record_json else {}
+        if "world_model_recall" not in extra:
+            continue
+        groups.setdefault((e.agent, e.label, e.level), []).append(
+            (extra.get("world_model_precision"), float(extra["world_model_recall"]))
+        )
+    if not groups:
+        return None
+    rows = []
+    for (agent, label, level), values in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], kv[0][1], level_order(kv[0][2]))
+    ):
+        precisions = [p for p, _ in values if p is not None]
+        rows.append(
+            {
+                "agent": agent,
+                "condition": label,
+                "level": level,
+                "episodes": len(values),
+                "precision": _round(_mean(precisions)),
+                "recall": _round(_mean([r for _, r in values])),
+                "full_recall": sum(1 for _, r in values if r >= 1.0),
+            }
+        )
+    show: Callable[[Any], str] = lambda v: "" if v is None else str(v)  # noqa: E731
+    notes = [
+        "precision: share of the verified rules about the level's colours that hold there "
+        "(episodes that verified none are left out); recall: share of the level's gold rules "
+        "verified; full_recall: episodes that verified every gold rule",
+    ]
+    write_table(
+        folder,
+        "world_model",
+        "World-model quality of the memory agents",
+        rows,
+        list(rows[0]),
+        [[show(r[k]) for k in r] for r in rows],
+        notes,
+    )
+    return folder / "world_model.md"
 
 
 # ----------------------------------------------------------------------------- headline
