@@ -98,3 +98,13 @@ def test_unreadable_hypotheses_are_told_back(tmp_path: Path) -> None:
 def test_gold_rules_exist_for_every_curriculum_level() -> None:
     for level in ("lvl_1", "lvl_3", "lvl_5", "lvl_9", "lvl_11", "lvl_12"):
         assert gold_rules(level)
+
+
+def test_discovery_works_with_every_action_interface(tmp_path: Path) -> None:
+    plans = {"lrf": [2] * 14, "udlr": [0] * 14, "skills": [skill("go_to", x=19, y=8)]}
+    for actions, items in plans.items():
+        backend = ScriptedBackend([reply(*items)])
+        record = agent(backend, tmp_path / f"{actions}.db", actions=actions, chunk=14).run(
+            "lvl_1", seed=0
+        )
+        assert record.completed and record.extra["discoveries"] == ["goal(green)"], actions
