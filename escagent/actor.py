@@ -73,3 +73,17 @@ def execute(
             )
             break
     return out
+
+
+def play(env: EscGridEnv, actions: Sequence[int]) -> ChunkOutcome:
+    """Run a fixed action list without feedback (the single-shot baseline, the oracle's plan)
+    until the goal, the episode's step limit or the end of the list."""
+    out = ChunkOutcome()
+    for action in actions:
+        _, _, terminated, truncated, info = env.step(action)
+        out.actions.append(action)
+        out.steps.append(info["events"])
+        out.terminated, out.truncated = bool(terminated), bool(truncated)
+        if out.done:
+            break
+    return out

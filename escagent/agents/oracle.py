@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from escagent.actor import play
 from escagent.env import make
 from escagent.levels import Level
 from escagent.planning.oracle import DEFAULT_BEAM, DEFAULT_MAX_CONFIGS, solve
@@ -57,16 +58,9 @@ class OracleAgent:
         env.reset(seed=seed)
         world, state = from_env(env)
         plan = solve(world, state, max_configs=self.max_configs, beam=self.beam, prove=self.prove)
-        executed: list[int] = []
-        events: list[dict[str, object]] = []
-        completed = False
-        for action in plan.actions or []:
-            _, _, terminated, truncated, info = env.step(action)
-            executed.append(action)
-            events.extend(e.to_dict() for e in info["events"])
-            if terminated or truncated:
-                completed = bool(terminated)
-                break
+        outcome = play(env, plan.actions or [])
+        executed, completed = outcome.actions, outcome.terminated
+        events = [e.to_dict() for e in outcome.events]
         error = None
         if plan.actions is None:
             error = f"the oracle found no plan: {plan.reason}"

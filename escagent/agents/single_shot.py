@@ -29,6 +29,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel
 
+from escagent.actor import play
 from escagent.backends import DEFAULT_BACKEND, Backend, CallOptions
 from escagent.levels import Level
 from escagent.thesis import actions as udlr
@@ -197,16 +198,9 @@ class SingleShotAgent:
             )
             planned = planned[:budget]
 
-        executed: list[int] = []
-        events: list[dict[str, Any]] = []
-        completed = False
-        for action in planned:
-            _, _, terminated, truncated, info = env.step(action)
-            executed.append(action)
-            events.extend(e.to_dict() for e in info["events"])
-            if terminated or truncated:
-                completed = bool(terminated)
-                break
+        outcome = play(env, planned)
+        executed, completed = outcome.actions, outcome.terminated
+        events = [e.to_dict() for e in outcome.events]
         stopped = _stopped_early(reply.value is None, completed, cut, len(executed) < len(planned))
 
         turn = TurnRecord(
