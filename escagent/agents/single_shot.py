@@ -37,6 +37,7 @@ from escagent.thesis import prompting
 from escagent.types import EpisodeRecord, LLMCall, TurnRecord
 
 from .base import TurnObserver
+from .llm_common import LazyBackend
 
 #: Bounds of the schema on grammar-constrained backends (characters of plan, codes in actionSeq).
 DEFAULT_PLAN_CHARS = 160
@@ -115,10 +116,7 @@ class SingleShotAgent:
         self.nlwm = nlwm
         self.prompt = prompt
         self.encoding = encoding
-        self._backend_spec = backend
-        self._backend: Backend | None = backend if isinstance(backend, Backend) else None
-        self.model = model
-        self.backend_options = dict(backend_options or {})
+        self._backend = LazyBackend(backend, model, backend_options)
         self.call_options = call_options or CallOptions(
             temperature=temperature, max_tokens=max_tokens, timeout_s=timeout_s, retries=retries
         )
@@ -132,14 +130,7 @@ class SingleShotAgent:
     @property
     def backend(self) -> Backend:
         """The backend, built on first use (so listing or configuring an agent loads no model)."""
-        if self._backend is None:
-            from escagent.backends import make_backend
-
-            options = dict(self.backend_options)
-            if self.model is not None:
-                options["model"] = self.model
-            self._backend = make_backend(str(self._backend_spec), **options)
-        return self._backend
+        return self._backend.get()
 
     def response_model(self, budget: int) -> type[BaseModel]:
         """The pydantic model the reply must satisfy for this backend and step budget."""
