@@ -2,15 +2,36 @@
 
 Every :class:`~escagent.types.EpisodeRecord` lists the actions the environment executed, and the
 environment is deterministic given the reset seed, so any episode can be redrawn after the fact.
+The sweep reports (:mod:`escagent.experiments.report.media`) use the same thinning and writer.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from escagent.types import EpisodeRecord
+
+
+def frame_indices(states: int, max_frames: int) -> list[int]:
+    """At most ``max_frames`` evenly spread state indices, always the first and the last."""
+    if states <= max_frames:
+        return list(range(states))
+    picked = np.linspace(0, states - 1, max_frames).round().astype(int)
+    return sorted(set(picked.tolist()))
+
+
+def write_gif(frames: Sequence[np.ndarray], path: str | Path) -> Path:
+    """Write ``frames`` as an animated GIF (the last frame held for a second)."""
+    import imageio.v3 as iio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    durations = [120] * (len(frames) - 1) + [1000]
+    iio.imwrite(path, list(frames), duration=durations, loop=0)
+    return path
 
 
 def replay_frames(
@@ -21,8 +42,7 @@ def replay_frames(
 
     env = make(level or record.level, random_goal=bool(record.config.get("random_goal", True)))
     env.reset(seed=record.seed)
-    states = len(record.actions) + 1
-    keep = set(np.linspace(0, states - 1, min(states, max_frames)).round().astype(int).tolist())
+    keep = set(frame_indices(len(record.actions) + 1, max_frames))
     frames = [env.get_full_render(False, tile)] if 0 in keep else []
     for i, action in enumerate(record.actions, start=1):
         env.step(action)
@@ -34,12 +54,5 @@ def replay_frames(
 def save_gif(
     record: EpisodeRecord, path: str | Path, level: str | Path | None = None, tile: int = 12
 ) -> Path:
-    """Write the episode as an animated GIF (the last frame held for a second)."""
-    import imageio.v3 as iio
-
-    frames = replay_frames(record, level, tile)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    durations = [100] * (len(frames) - 1) + [1000]
-    iio.imwrite(path, frames, duration=durations, loop=0)
-    return path
+    """Write the episode as an animated GIF."""
+    return write_gif(replay_frames(record, level, tile), path)

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from escagent.media import frame_indices
+
 from .data import Episode
 
 GIF_TILE = 10
@@ -55,14 +57,6 @@ def replay(
         if i in wanted:
             frames.append(env.get_full_render(False, tile))
     return [(int(x), int(y)) for x, y in positions], frames
-
-
-def frame_indices(states: int, max_frames: int) -> list[int]:
-    """At most ``max_frames`` evenly spread state indices, always the first and the last."""
-    if states <= max_frames:
-        return list(range(states))
-    picked = np.linspace(0, states - 1, max_frames).round().astype(int)
-    return sorted(set(picked.tolist()))
 
 
 def episode_gif(episode: Episode, path: Path, max_frames: int = 60) -> Path:
