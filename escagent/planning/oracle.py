@@ -2,9 +2,10 @@
 
 Every efficiency figure is divided by the step count this returns, so it must be exactly optimal,
 and fast on the crate-heavy levels: :mod:`.search` explains how (a bit-parallel bounded
-breadth-first search with an admissible bound; past a budget, a beam search whose plan is flagged
+breadth-first search with an admissible bound; past a budget, beam searches whose plan is flagged
 not proven optimal). Every built-in level but lvl_13a and lvl_13b is proven optimal in well under a
-second; ``prove=True`` settles lvl_13b in about half a minute.
+second; there the plans (55 and 52 steps) come in a few seconds as upper bounds, and
+``prove=True`` settles lvl_13b (52 is optimal) in about half a minute.
 
 :func:`optimal_steps` / :func:`oracle_steps` cache results in memory and on disk (keyed by the
 level's content and the drawn goal), so sweeps can ask for every episode.
@@ -60,7 +61,7 @@ class OracleSteps:
 
 
 #: Bump when the search changes what it returns (cached results of older versions are ignored).
-ORACLE_VERSION = 2
+ORACLE_VERSION = 3
 
 
 def _cache_key(level: Level, seed: int | None) -> str:

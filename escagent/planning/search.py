@@ -16,17 +16,18 @@ The public entry points are in :mod:`.oracle`. What the search does:
    plan ``C*``. ``B`` grows from the start's bound until a plan turns up; when a search drops
    nothing and finds nothing, the level is unsolvable. No dead-crate or relevance pruning.
 3. **An honest fallback.** If one bounded search touches more than ``max_configs`` object
-   configurations, a beam search (only the ``beam`` most advanced configurations kept per depth)
-   gives a plan flagged ``optimal=False`` together with the proven ``lower_bound``. With the
-   defaults this happens on lvl_13a and lvl_13b only (every other built-in level is proven optimal
-   in well under a second). ``prove`` then settles the beam's plan with one exact search at its
-   length minus one.
+   configurations, beam searches (only ``beam`` configurations kept per depth, once in each order
+   of :data:`BEAM_ORDERS`, the shortest plan kept) give a plan flagged ``optimal=False`` together
+   with the proven ``lower_bound``. With the defaults this happens on lvl_13a and lvl_13b only
+   (every other built-in level is proven optimal in well under a second). ``prove`` then settles
+   the plan with one exact search at its length minus one.
 """
 
 from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -259,10 +260,16 @@ class Search:
         return ident
 
     def bounded(
-        self, state: State, bound: int, beam: int | None = None, max_configs: int | None = None
+        self,
+        state: State,
+        bound: int,
+        beam: int | None = None,
+        max_configs: int | None = None,
+        order: str = "progress",
     ) -> tuple[list[int] | None, bool, int]:
         """Shortest plan of length <= ``bound``; (plan or None, whether anything was dropped,
-        configurations touched)."""
+        configurations touched). With ``beam``, only the ``beam`` configurations first in
+        ``order`` (a key of :data:`BEAM_ORDERS`) are kept per depth."""
         m, w = self.m, self.world
         p0 = state[0]
         if self.h(state) > bound:
@@ -342,20 +349,25 @@ class Search:
                 raise _Budget
             if beam is not None and len(nxt) > beam:
                 dropped = True
-                nxt = dict(sorted(nxt.items(), key=self._progress)[:beam])
+                rank = BEAM_ORDERS[order]
+                nxt = dict(sorted(nxt.items(), key=lambda item: rank(self, item))[:beam])
             layers.append(nxt)
             fronts = nxt
         return None, dropped, len(seen)
 
-    def _progress(self, item: tuple[int, int]) -> tuple[int, ...]:
-        """Beam order (smaller first): objects used up, key crates made, buttons pressed, then
-        the nearest pose to the goal. Only for the upper-bound search, never for the exact one."""
-        ident, poses = item
+    def _advance(self, ident: int) -> int:
+        """How far a configuration has come (larger is further): key doors used up, buttons
+        pressed, key crates made (at most three count), a key carried."""
         carry, crates, kc, _, kd, _ = self._cfgs[ident]
         pressed = (crates & self.world.button_mask).bit_count()
         gone = len(self.world.key_door_cells) - kd.bit_count()
-        nearest = min(self.m.h[p] for p in _bits(poses, 8))
-        return (-(3 * gone + 2 * pressed + min(kc.bit_count(), 3) + carry), nearest)
+        return 3 * gone + 2 * pressed + min(kc.bit_count(), 3) + carry
+
+    def _nearest(self, ident: int, poses: int, bound: bool) -> int:
+        """The smallest distance to the goal among the first few ``poses`` (8 by walls only; with
+        ``bound``, 64 by the configuration's admissible bound)."""
+        table = self._bnd[ident].h if bound else self.m.h
+        return min(table[p] for p in _bits(poses, 64 if bound else 8))
 
     def _unwind(
         self,
@@ -457,7 +469,13 @@ class Search:
                 )
             bound = min(limit, bound + grow)
         lower = bound - grow + 1 if bound - grow >= h0 else h0
-        actions, _, configs = self.bounded(state, limit, beam=beam)
+        actions, configs, order = None, 0, ""
+        for name in BEAM_ORDERS:  # each order within the best plan so far (minus one step)
+            cap = limit if actions is None else len(actions) - 1
+            found, _, touched = self.bounded(state, cap, beam=beam, order=name)
+            configs = max(configs, touched)
+            if found is not None:
+                actions, order = found, name
         if prove:
             ub = len(actions) if actions is not None else limit + 1
             shorter, dropped, configs = self.bounded(state, ub - 1)
@@ -484,8 +502,8 @@ class Search:
                 lower_bound=lower,
                 optimal=False,
                 reason=(
-                    f"the exact search exceeded {max_configs} configurations and the beam search "
-                    f"(width {beam}) found no plan"
+                    f"the exact search exceeded {max_configs} configurations and the beam searches "
+                    f"(width {beam}, orders {', '.join(BEAM_ORDERS)}) found no plan"
                 ),
             )
         return done(
@@ -496,7 +514,30 @@ class Search:
             optimal=False,
             reason=(
                 f"not proven optimal: the exact search exceeded {max_configs} configurations at "
-                f"bound {bound}; a beam search (width {beam}) found this plan; no plan is shorter "
-                f"than {lower} steps"
+                f"bound {bound}; a beam search (width {beam}, order {order!r}) found this plan; no "
+                f"plan is shorter than {lower} steps"
             ),
         )
+
+
+def _by_progress(search: Search, item: tuple[int, int]) -> tuple[int, ...]:
+    """Most advanced first, then nearest to the goal through walls only."""
+    ident, poses = item
+    return (-search._advance(ident), search._nearest(ident, poses, bound=False))
+
+
+def _by_estimate(search: Search, item: tuple[int, int]) -> tuple[int, ...]:
+    """Smallest admissible bound first, with advance weighed in (two steps per point), so that
+    configurations which made progress but wandered off are not all lost."""
+    ident, poses = item
+    nearest = search._nearest(ident, poses, bound=True)
+    return (nearest - 2 * search._advance(ident), nearest)
+
+
+#: Orders the fallback beam search keeps configurations in (it runs once per order and keeps the
+#: shortest plan). Measured on lvl_13a at width 3,000: "progress" finds 57 steps, "estimate" 55
+#: (a width of 100,000 finds no shorter plan); on lvl_13b both find the optimal 52.
+BEAM_ORDERS: dict[str, Callable[[Search, tuple[int, int]], tuple[int, ...]]] = {
+    "progress": _by_progress,
+    "estimate": _by_estimate,
+}

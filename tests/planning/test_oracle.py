@@ -20,7 +20,8 @@ from escagent.levels import builtin_names
 
 from escagent.planning import oracle
 from escagent.planning.oracle import optimal_steps, oracle_steps, solve, solve_level
-from escagent.planning.simulator import State, World, from_env, from_level, step
+from escagent.planning.search import BEAM_ORDERS, Search
+from escagent.planning.simulator import State, World, from_env, from_level, run, step
 
 from .planning_levels import level_from_rows, random_level
 
@@ -86,6 +87,30 @@ def test_the_largest_levels_get_a_flagged_plan_quickly(name: str) -> None:
     assert plan.actions is not None and _reaches_goal(name, None, plan.actions)
     assert not plan.optimal and "not proven optimal" in plan.reason
     assert 0 < plan.lower_bound <= len(plan.actions)
+    # the best plans known (55 on lvl_13a: no beam of width up to 100,000 finds a shorter one;
+    # 52 on lvl_13b, proven optimal by prove=True): the "estimate" beam order finds the 55,
+    # the "progress" order alone only 57
+    assert len(plan.actions) == {"lvl_13a": 55, "lvl_13b": 52}[name]
+
+
+def test_every_beam_order_gives_valid_plans_never_shorter_than_the_optimum() -> None:
+    rng = random.Random(7)
+    checked = 0
+    while checked < 40:
+        level = random_level(rng, 6, 6)
+        world, state = from_level(level)
+        best = _plain_bfs(world, state)
+        if best is None or best == 0:
+            continue
+        checked += 1
+        for order in BEAM_ORDERS:
+            actions, _, _ = Search(world).bounded(state, 60, beam=3, order=order)
+            if actions is not None:
+                assert len(actions) >= best, order
+                assert world.is_goal(run(world, state, actions)[-1]), order
+        fallback = solve(world, state, max_configs=1, beam=3)
+        if fallback.actions is not None and not fallback.optimal:
+            assert fallback.lower_bound <= best <= len(fallback.actions)
 
 
 @pytest.mark.parametrize(("width", "height", "count"), [(6, 6, 150), (7, 6, 60)])
@@ -207,9 +232,9 @@ def test_optimal_steps_caches_in_memory_and_on_disk(
 
 def test_prove_settles_a_plan_past_the_budget() -> None:
     world, state = from_level("lvl_12")
-    # beam width 20 finds nothing, 200 a 56-step plan, 500 the optimum: the proof search
+    # beam width 20 finds nothing, 80 a 47-step plan, 500 the optimum: the proof search
     # settles each case
-    for beam in (20, 200, 500):
+    for beam in (20, 80, 500):
         proven = solve(world, state, max_configs=50, beam=beam, prove=True)
         assert proven.optimal and proven.steps == 40 == proven.lower_bound, beam
         assert _reaches_goal("lvl_12", None, proven.actions or [])
@@ -221,9 +246,9 @@ def test_prove_upgrades_a_cached_upper_bound(
     monkeypatch.setenv("ESCAGENT_ORACLE_CACHE", str(tmp_path / "oracle.json"))
     monkeypatch.setattr(oracle, "_MEMORY", {})
     monkeypatch.setattr(oracle, "DEFAULT_MAX_CONFIGS", 50)
-    monkeypatch.setattr(oracle, "DEFAULT_BEAM", 200)
+    monkeypatch.setattr(oracle, "DEFAULT_BEAM", 80)
     rough = oracle_steps("lvl_12")
-    assert not rough.optimal and rough.steps == 56
+    assert not rough.optimal and rough.steps == 47
     proven = oracle_steps("lvl_12", prove=True)
     assert proven.optimal and proven.steps == 40
     monkeypatch.setattr(oracle, "_MEMORY", {})
