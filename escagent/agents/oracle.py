@@ -14,7 +14,7 @@ from pathlib import Path
 from escagent.actor import play
 from escagent.env import make
 from escagent.levels import Level
-from escagent.planning.oracle import DEFAULT_BEAM, DEFAULT_MAX_CONFIGS, solve
+from escagent.planning.oracle import DEFAULT_BEAM, DEFAULT_MAX_CONFIGS, Plan, solve
 from escagent.planning.simulator import from_env
 from escagent.types import EpisodeRecord, TurnRecord
 
@@ -82,7 +82,7 @@ class OracleAgent:
             completed=completed,
             steps=len(executed),
             actions=executed,
-            plan=f"oracle plan of {plan.steps} steps" if plan.solved else "",
+            plan=_describe(plan),
             seconds=time.perf_counter() - started,
             turns=[turn],
             budgets={"max_steps": env.max_steps},
@@ -96,3 +96,15 @@ class OracleAgent:
                 "oracle_reason": plan.reason,
             },
         )
+
+
+def _describe(plan: Plan) -> str:
+    """The plan line of the record: its length, and whether that length is proven shortest."""
+    if not plan.solved:
+        return ""
+    if plan.optimal:
+        return f"oracle plan of {plan.steps} steps (proven shortest)"
+    return (
+        f"oracle plan of {plan.steps} steps (not proven shortest: no plan has fewer than "
+        f"{plan.lower_bound} steps)"
+    )
