@@ -363,12 +363,6 @@ class Search:
         gone = len(self.world.key_door_cells) - kd.bit_count()
         return 3 * gone + 2 * pressed + min(kc.bit_count(), 3) + carry
 
-    def _nearest(self, ident: int, poses: int, bound: bool) -> int:
-        """The smallest distance to the goal among the first few ``poses`` (8 by walls only; with
-        ``bound``, 64 by the configuration's admissible bound)."""
-        table = self._bnd[ident].h if bound else self.m.h
-        return min(table[p] for p in _bits(poses, 64 if bound else 8))
-
     def _unwind(
         self,
         layers: list[dict[int, int]],
@@ -521,16 +515,18 @@ class Search:
 
 
 def _by_progress(search: Search, item: tuple[int, int]) -> tuple[int, ...]:
-    """Most advanced first, then nearest to the goal through walls only."""
+    """Most advanced first, then nearest to the goal through walls only (among 8 poses)."""
     ident, poses = item
-    return (-search._advance(ident), search._nearest(ident, poses, bound=False))
+    nearest = min(search.m.h[p] for p in _bits(poses, 8))
+    return (-search._advance(ident), nearest)
 
 
 def _by_estimate(search: Search, item: tuple[int, int]) -> tuple[int, ...]:
-    """Smallest admissible bound first, with advance weighed in (two steps per point), so that
-    configurations which made progress but wandered off are not all lost."""
+    """Smallest admissible bound (among 64 poses) first, with advance weighed in (two steps per
+    point), so that configurations which made progress but wandered off are not all lost."""
     ident, poses = item
-    nearest = search._nearest(ident, poses, bound=True)
+    bound = search._bnd[ident].h
+    nearest = min(bound[p] for p in _bits(poses, 64))
     return (nearest - 2 * search._advance(ident), nearest)
 
 

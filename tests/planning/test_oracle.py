@@ -95,7 +95,8 @@ def test_the_largest_levels_get_a_flagged_plan_quickly(name: str) -> None:
 
 def test_every_beam_order_gives_valid_plans_never_shorter_than_the_optimum() -> None:
     rng = random.Random(7)
-    checked = 0
+    checked = fallbacks = 0
+    solved = dict.fromkeys(BEAM_ORDERS, 0)
     while checked < 40:
         level = random_level(rng, 6, 6)
         world, state = from_level(level)
@@ -106,11 +107,15 @@ def test_every_beam_order_gives_valid_plans_never_shorter_than_the_optimum() -> 
         for order in BEAM_ORDERS:
             actions, _, _ = Search(world).bounded(state, 60, beam=3, order=order)
             if actions is not None:
+                solved[order] += 1
                 assert len(actions) >= best, order
                 assert world.is_goal(run(world, state, actions)[-1]), order
         fallback = solve(world, state, max_configs=1, beam=3)
         if fallback.actions is not None and not fallback.optimal:
+            fallbacks += 1
             assert fallback.lower_bound <= best <= len(fallback.actions)
+    # the checks above must have had something to check (measured: 40 and 40 solved, 18 fallbacks)
+    assert min(solved.values()) >= 30 and fallbacks >= 10, (solved, fallbacks)
 
 
 @pytest.mark.parametrize(("width", "height", "count"), [(6, 6, 150), (7, 6, 60)])
