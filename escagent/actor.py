@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from escagent.env import EscGridEnv
 from escagent.types import Event, PlannedStep
@@ -72,6 +73,19 @@ def execute(
                 f"unexpected {', '.join(e.kind for e in surprise)} after step {i + 1}"
             )
             break
+    return out
+
+
+def follow(env: EscGridEnv, obs: Any, policy: Callable[[Any], int]) -> ChunkOutcome:
+    """Run a policy that picks every action from the latest observation (``obs``: the one
+    ``reset`` returned) until the goal or the episode's step limit: the random and PPO agents."""
+    out = ChunkOutcome()
+    while not out.done:
+        action = int(policy(obs))
+        obs, _, terminated, truncated, info = env.step(action)
+        out.actions.append(action)
+        out.steps.append(info["events"])
+        out.terminated, out.truncated = bool(terminated), bool(truncated)
     return out
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from escagent.actor import follow
 from escagent.env import make
 from escagent.levels import Level
 from escagent.types import EpisodeRecord
@@ -30,24 +31,16 @@ class RandomAgent:
     ) -> EpisodeRecord:
         started = time.perf_counter()
         env = make(level, max_steps=self.max_steps)
-        env.reset(seed=seed)
+        obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(seed)
-        actions: list[int] = []
-        completed = False
-        while True:
-            action = int(rng.integers(3))
-            actions.append(action)
-            _, _, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                completed = bool(terminated)
-                break
+        outcome = follow(env, obs, lambda _obs: int(rng.integers(3)))
         return EpisodeRecord(
             level=env.level.name,
             agent=self.name,
             seed=seed,
-            completed=completed,
-            steps=len(actions),
-            actions=actions,
+            completed=outcome.terminated,
+            steps=len(outcome.actions),
+            actions=outcome.actions,
             seconds=time.perf_counter() - started,
             budgets={"max_steps": env.max_steps},
         )

@@ -140,6 +140,7 @@ class PPOAgent:
     ) -> EpisodeRecord:
         import torch
 
+        from escagent.actor import follow
         from escagent.env import make
 
         from .wrappers import flat_observation
@@ -152,29 +153,23 @@ class PPOAgent:
         obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(seed)
         torch.manual_seed(seed if seed is not None else 0)
-        actions: list[int] = []
-        events: list[dict[str, Any]] = []
-        completed = False
-        while True:
-            x = flat_observation(obs)
+
+        def policy(observation: Any) -> int:
+            x = flat_observation(observation)
             if fast is not None:
-                action = fast.act(x, rng, self.deterministic)
-            else:
-                action = int(model.predict(x, deterministic=self.deterministic)[0])
-            obs, _, terminated, truncated, info = env.step(int(action))
-            actions.append(int(action))
-            events.extend(e.to_dict() for e in info["events"])
-            if terminated or truncated:
-                completed = bool(terminated)
-                break
-        turn = TurnRecord(index=0, actions=actions, events=events)
+                return int(fast.act(x, rng, self.deterministic))
+            return int(model.predict(x, deterministic=self.deterministic)[0])
+
+        outcome = follow(env, obs, policy)
+        actions = outcome.actions
+        turn = TurnRecord(index=0, actions=actions, events=[e.to_dict() for e in outcome.events])
         if observer is not None:
             observer(turn)
         return EpisodeRecord(
             level=env.level.name,
             agent=self.name,
             seed=seed,
-            completed=completed,
+            completed=outcome.terminated,
             steps=len(actions),
             actions=actions,
             seconds=time.perf_counter() - started,

@@ -65,6 +65,25 @@ def _turn(i: int, env_actions: str) -> TurnRecord:
     )
 
 
+def test_follow_feeds_each_observation_to_the_policy_until_the_goal_or_the_limit() -> None:
+    env = make("lvl_1")
+    obs, _ = env.reset(seed=0)
+    seen: list[int] = []
+
+    def forward(observation: dict) -> int:
+        seen.append(int(observation["direction"]))
+        return 2
+
+    out = actor.follow(env, obs, forward)
+    assert out.terminated and not out.truncated and out.actions == [2] * 14
+    assert len(seen) == 14 and len(out.steps) == 14
+    env = make("lvl_1", max_steps=5)
+    obs, _ = env.reset(seed=0)
+    turning = actor.follow(env, obs, lambda _obs: 0)
+    assert turning.truncated and not turning.terminated and turning.actions == [0] * 5
+    assert [e.kind for e in turning.events] == ["turned"] * 5
+
+
 def test_history_keeps_the_last_turns_and_summarises_the_rest() -> None:
     history = History(keep_last=2)
     assert history.render() == "Nothing yet: this is the first turn."
