@@ -27,6 +27,7 @@ from escagent.metrics.stats import wilson
 from escagent.planning.oracle import solve_level
 
 #: Agent rows: label -> (registered agent name, options). Add explorer / feedback rows here.
+#: ``oracle`` plays the oracle's plan (the ceiling row beside the floors).
 #: The closed-loop rows share one budget (300 environment steps, 6 planner calls), so the embedded
 #: model is compared with a random-choice planner in the same loop and with the LLM-free explorer.
 _LOOP = {"env_steps": 300, "llm_calls": 6, "chunk": 4, "max_tokens": 96, "retries": 0}
@@ -48,6 +49,7 @@ def _first_choice_backend() -> Any:
 
 
 AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
+    "oracle": ("oracle", {}),
     "random": ("random", {}),
     "random-300": ("random", {"max_steps": 300}),
     "explorer": ("explorer", {"memory_db": ":memory:", "max_steps": 300}),
@@ -67,6 +69,15 @@ AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
     "discovery-gemma": ("discovery", {**_GEMMA, "memory_db": ":memory:"}),
     "discovery-gemma-choices": ("discovery", {**_GEMMA, **_CHOICES, "memory_db": ":memory:"}),
 }
+
+
+def agent_for(label: str) -> Any:
+    """A fresh agent for the row ``label`` of :data:`AGENT_ROWS` (``first-choice`` gets its
+    scripted backend here: a backend object cannot sit in the options table)."""
+    name, options = AGENT_ROWS[label]
+    if options.get("backend") == "first-choice":
+        options = {**options, "backend": _first_choice_backend()}
+    return make_agent(name, **options)
 
 
 @dataclass
@@ -127,12 +138,9 @@ def main() -> None:
         oracles = {s: oracle_for(level, s) for s in (seeds if rand else seeds[:1])}
         cells: dict[str, AgentCell] = {}
         for label in rows:
-            name, options = AGENT_ROWS[label]
             cell = AgentCell()
             for seed in seeds:
-                if options.get("backend") == "first-choice":
-                    options = {**options, "backend": _first_choice_backend()}
-                record = make_agent(name, **options).run(level, seed=seed)
+                record = agent_for(label).run(level, seed=seed)
                 if args.records:
                     with open(args.records, "a", encoding="utf-8") as f:
                         f.write(json.dumps({"row": label, **record.model_dump(mode="json")}) + "\n")

@@ -3,9 +3,9 @@ of steps / proven optimum over solved episodes.
 
 Usage: .venv/bin/python benchmarks/generated_sets.py [--sets test-false_wall,...]
        [--agents oracle,random,explorer,feedback-random-planner] [--seeds 1] [--per-set N]
-       [--json out.json]
+       [--json out.json] [--records episodes.jsonl]
 
-Agent rows are those of ``benchmarks/agents.py`` (:data:`AGENT_ROWS`, plus ``oracle``); each level
+Agent rows are those of ``benchmarks/agents.py`` (:data:`AGENT_ROWS`); each level
 of a set is played with seeds 0..N-1. Every level's optimum is proven (``optimal_steps`` in its
 file), so steps/optimal is exact.
 """
@@ -23,13 +23,10 @@ from typing import Any
 from escagent.levels import load_level
 from escagent.levels.generated import set_members, shipped_sets
 
-from escagent.agents import make_agent
 from escagent.metrics.stats import wilson
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from agents import AGENT_ROWS  # the shared agent rows
-
-ROWS: dict[str, tuple[str, dict[str, Any]]] = {"oracle": ("oracle", {}), **AGENT_ROWS}
+from agents import AGENT_ROWS, agent_for  # the shared agent rows
 
 
 def main() -> None:
@@ -41,26 +38,32 @@ def main() -> None:
         "--per-set", type=int, default=0, help="first N levels of each set (0: all)"
     )
     parser.add_argument("--json", default="")
+    parser.add_argument(
+        "--records", default="", help="append every episode's record to this JSONL file"
+    )
     args = parser.parse_args()
     sets = [s for s in args.sets.split(",") if s]
     agents = [a for a in args.agents.split(",") if a]
-    unknown = [a for a in agents if a not in ROWS]
+    unknown = [a for a in agents if a not in AGENT_ROWS]
     if unknown:
-        parser.error(f"unknown agent rows {unknown}; known: {', '.join(ROWS)}")
+        parser.error(f"unknown agent rows {unknown}; known: {', '.join(AGENT_ROWS)}")
     out: dict[str, Any] = {}
     print("| set | agent | completion [95% CI] | median steps/optimal | s/episode |")
     print("|---|---|---|---|---|")
     for name in sets:
         refs = set_members(name)[: args.per_set or None]
         for label in agents:
-            agent_name, options = ROWS[label]
             solved, total, ratios, seconds = 0, 0, [], 0.0
             for ref in refs:
                 optimum = load_level(ref).optimal_steps or 0
                 for seed in range(args.seeds):
                     started = time.perf_counter()
-                    record = make_agent(agent_name, **options).run(ref, seed=seed)
+                    record = agent_for(label).run(ref, seed=seed)
                     seconds += time.perf_counter() - started
+                    if args.records:
+                        line = {"row": label, **record.model_dump(mode="json")}
+                        with open(args.records, "a", encoding="utf-8") as f:
+                            f.write(json.dumps(line) + "\n")
                     total += 1
                     if record.completed:
                         solved += 1
