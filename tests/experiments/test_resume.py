@@ -69,7 +69,22 @@ def _start(path: Path, db: Path, tag: str) -> subprocess.Popen[bytes]:
     )
 
 
-def _wait_gone(tag: str, timeout: float = 15.0) -> list[int]:
+#: Runs the rest of its argv with SIGINT at its default disposition. A process started from a
+#: shell without job control in the background (``pytest ... &`` in a script, as CI runners
+#: often do) inherits SIGINT *ignored*, and Python then installs no KeyboardInterrupt handler: the
+#: sweep would never see the test's Ctrl-C. ``exec`` keeps the restored default.
+_DEFAULT_SIGINT = (
+    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+    "os.execv(sys.argv[1], sys.argv[1:])"
+)
+
+
+def _with_ctrl_c(argv: list[str]) -> list[str]:
+    """``argv`` run so that SIGINT reaches it as Ctrl-C whatever this process inherited."""
+    return [sys.executable, "-c", _DEFAULT_SIGINT, *argv]
+
+
+def _wait_gone(tag: str, timeout: float = 120.0) -> list[int]:
     deadline = time.monotonic() + timeout
     while (alive := _tagged_processes(tag)) and time.monotonic() < deadline:
         time.sleep(0.1)
@@ -112,7 +127,7 @@ def test_sigkill_several_times_then_resume(
     assert counts == sorted(counts), "a finished episode was lost"
     assert any(0 < n < len(expected) for n in counts), counts
     final = _start(path, db, tag)
-    assert final.wait(timeout=300) == 0
+    assert final.wait(timeout=1200) == 0  # a hang guard only
     keys = _keys(db)
     assert sorted(keys) == expected  # exactly the grid's episodes, each once
     assert _wait_gone(tag) == []
@@ -142,21 +157,26 @@ def test_ctrl_c_stops_and_resume_finishes(
         tag = f"escagent-int-{uuid.uuid4().hex}"
         env = {**os.environ, "ESCAGENT_TEST_TAG": tag}
         proc = subprocess.Popen(
-            [ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"],
+            _with_ctrl_c([ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"]),
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
         )
-        # Random episodes need no server; single-shot calls past the first `answered` are held.
-        # Once one is held the sweep cannot finish, so the only thing to wait for is a stored row
-        # and a held call (a generous bound guards against a hang, not against slowness).
-        deadline = time.monotonic() + 600
-        while not (_keys(db) and server.answered > answered) and proc.poll() is None:
-            assert time.monotonic() < deadline, "no held model call after 10 minutes"
-            time.sleep(0.1)
-        assert proc.poll() is None, proc.communicate()[0].decode()
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=120)
+        try:
+            # Random episodes need no server; single-shot calls past the first `answered` are
+            # held. Once one is held the sweep cannot finish, so the only thing to wait for is a
+            # stored row and a held call. Every bound below guards against a hang, not slowness.
+            deadline = time.monotonic() + 600
+            while not (_keys(db) and server.answered > answered) and proc.poll() is None:
+                assert time.monotonic() < deadline, "no held model call after 10 minutes"
+                time.sleep(0.1)
+            assert proc.poll() is None, proc.communicate()[0].decode()
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=600)
+        finally:
+            if proc.poll() is None:  # a failed assertion above: leave no sweep behind
+                proc.kill()
+                proc.wait()
         assert proc.returncode == 130, out.decode()
         assert b"interrupted" in out and b"Traceback" not in out
         assert _wait_gone(tag) == []
@@ -167,7 +187,7 @@ def test_ctrl_c_stops_and_resume_finishes(
         resumed = subprocess.run(
             [ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"],
             capture_output=True,
-            timeout=300,
+            timeout=1200,  # a hang guard: 236 episodes on a loaded machine take a minute
         )
         assert resumed.returncode == 0, resumed.stderr.decode()
         assert sorted(_keys(db)) == expected
