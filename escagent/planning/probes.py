@@ -43,6 +43,7 @@ from .believed import (
     colour,
     search,
 )
+from .reachable import unreachable
 
 #: Test classes, in the order they are tried (see the module docstring).
 PLAIN, RELEASE, PICKUP, ABSORB, CARRY_INTO_PICKUP, CARRY_WALK, TRANSFER = range(7)
@@ -71,12 +72,18 @@ class TestOrder:
 
     def next_test(self, model: Model, belief: Belief) -> Found | None:
         """The nearest test of the best class that can be reached; situations a search finds
-        out of reach are dropped for this episode."""
+        out of reach, or :func:`~.reachable.unreachable` proves so, are dropped for this
+        episode (a class is searched unless every one of its situations is proved
+        unreachable, so the plan found is the one the search finds without the proof)."""
         situations = possible_situations(model, belief)
         wanted = {k: r for k in situations if (r := self.rank(model, k)) is not None}
+        hopeless = unreachable(model.k, belief, wanted)
         prune = _dead_crates(model, belief)
         for cls in sorted(set(wanted.values())):
             keys = {k for k, r in wanted.items() if r == cls}
+            if keys <= hopeless:  # its search would spend its whole budget and find nothing
+                self.tried |= keys
+                continue
 
             def rank(
                 key: Situation, b: Belief, m: Move, keys: set[Situation] = keys, cls: int = cls
