@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated, Any, ClassVar
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, Field, PlainSerializer, PlainValidator
 
@@ -405,3 +405,49 @@ class EpisodeRecord(BaseModel):
         if not set(keys.values()) <= self.extra.keys():
             return None
         return OracleFacts.model_validate({name: self.extra[k] for name, k in keys.items()})
+
+
+class TrainLevel(BaseModel):
+    """A generated training level as ``escagent train data`` recorded it."""
+
+    name: str
+    signature: str  # :func:`escagent.levels.generate.signature` of its grid
+    mechanics: list[str]
+    size: str
+    optimal_steps: int | None = None
+    text: str  # the level file's text (it can be written back with ``Level.to_text``)
+
+
+class TrainExample(BaseModel):
+    """One decision of an expert episode: the exact planner messages and the reply text that
+    picks the expert's option."""
+
+    messages: list[dict[str, str]]
+    reply: str
+    level: str
+    signature: str
+    condition: str
+    expert: str
+    history: int
+    seed: int
+    turn: int
+    choice: int
+    options: int
+
+
+class TrainManifest(BaseModel):
+    """The first line of a training-data file: how it was made and what it holds."""
+
+    kind: Literal["escagent-train-data"] = "escagent-train-data"
+    format: int = 1
+    command: str
+    escagent_version: str
+    seed: int
+    generator: dict[str, Any]
+    conditions: dict[str, str]  # condition -> expert
+    histories: list[int]
+    levels: list[TrainLevel]
+    episodes: int = 0
+    kept_episodes: int = 0
+    dropped: dict[str, int] = Field(default_factory=dict)
+    examples: int = 0

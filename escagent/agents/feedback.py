@@ -124,7 +124,7 @@ class FeedbackAgent(EpisodeAgent):
             from escagent.memory.gold import gold_rules
 
             believed = believed_from_rules(gold_rules(env.level))
-            return FeedbackHooks(gold_world_model(env.level.name), believed)
+            return FeedbackHooks(gold_world_model(env.level), believed)
         from escagent.memory import render_text
 
         rules = memory_world_model(self.nlwm)

@@ -6,6 +6,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from escagent.backends import DEFAULT_BACKEND, Backend
+from escagent.levels import Level
 from escagent.memory.sources import (
     MEMORY_PREFIX,
     NLWM_CHOICES,
@@ -55,17 +56,19 @@ class LazyBackend:
         return self._backend
 
 
-def gold_world_model(level_name: str) -> str:
-    """The thesis' gold NLWM for a level as sentences, or (for levels the thesis gave none) the
-    level's gold rules in escagent's rule vocabulary rendered as sentences."""
+def gold_world_model(level: str | Level) -> str:
+    """The thesis' gold NLWM for a level (a name, or a Level) as sentences, or (for levels the
+    thesis gave none: generated ones too) the level's gold rules in escagent's rule vocabulary
+    rendered as sentences."""
     from escagent.prompts import load_data
 
-    statements = load_data("thesis/nlwm_gold.json")["levels"].get(level_name.removesuffix("_rand"))
+    name = level if isinstance(level, str) else level.name
+    statements = load_data("thesis/nlwm_gold.json")["levels"].get(name.removesuffix("_rand"))
     if statements:
         return "\n".join(f"- {text}" for text in statements.values())
     from escagent.memory.gold import gold_text
 
-    return gold_text(level_name)
+    return gold_text(level)
 
 
 def believed_from_rules(rules: Iterable[Any]) -> BelievedWorld:

@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "memory_score",
     "curriculum",
     "view",
+    "train",
 )
 
 app = typer.Typer(

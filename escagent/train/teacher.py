@@ -1,0 +1,125 @@
+"""An expert playing through the real closed loop, as the planner's backend.
+
+The teacher is a :class:`~escagent.backends.base.Backend`: the feedback or discovery agent runs
+its ordinary loop (reporter, history, world-model slot, ``choices`` menu, budgets) and asks the
+teacher for each reply, exactly as it would ask the embedded model. The agent's interface is an
+:class:`ExpertChoices`, the ``choices`` interface that also shows the expert the turn's menu and
+every executed step. So each recorded prompt is byte for byte what the LLM would be sent in that
+situation, and the recorded reply is the JSON text picking the expert's option, keys in the order
+llama.cpp's grammar writes them (:func:`reply_text`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from escagent.actor import StepHook
+from escagent.backends import Backend, BackendError, CallOptions, ChatMessage, Generation
+from escagent.backends.scripted import estimate_tokens
+from escagent.env import EscGridEnv
+from escagent.planning.choices import ChoicesInterface
+from escagent.planning.colour_beliefs import BelievedWorld
+from escagent.planning.interface import BeliefSource, ChunkResult, Offer
+from escagent.reporting.terms import ReportMode
+from escagent.types import Event
+
+from .experts import Expert
+
+
+class ExpertStuck(BackendError):
+    """The expert has no option on this turn's menu: the episode is dropped from the data."""
+
+
+def reply_text(choice: int, reasoning: str) -> str:
+    """The one-choice reply as the embedded model writes it under its grammar: llama.cpp gets
+    the schema with sorted keys and writes required properties first, then optional ones in that
+    order (``hypotheses`` is optional and left out)."""
+    return json.dumps({"choice": choice, "reasoning": reasoning})
+
+
+@dataclass
+class Recorded:
+    """One decision: the exact messages, the reply text, and what it chose from how many."""
+
+    messages: list[ChatMessage]
+    reply: str
+    choice: int
+    options: int
+
+
+@dataclass
+class Slot:
+    """What the teacher knows about the current turn (filled by :class:`ExpertChoices`, which
+    builds the expert with ``factory`` from the episode's environment at its first turn)."""
+
+    factory: Callable[[EscGridEnv], Expert]
+    expert: Expert | None = None
+    env: EscGridEnv | None = None
+    offer: Offer | None = None
+    decisions: list[Recorded] = field(default_factory=list)
+
+
+class ExpertChoices(ChoicesInterface):
+    """The ``choices`` interface, also telling the slot's expert the menu and every step."""
+
+    def __init__(self, slot: Slot, limit: int | None = None) -> None:
+        super().__init__(limit)
+        self.slot = slot
+
+    def offer(self, env: EscGridEnv, believed: BelievedWorld, mode: ReportMode) -> Offer:
+        if self.slot.env is not env:  # the episode's environment, at its first turn
+            self.slot.expert = self.slot.factory(env)
+        offer = super().offer(env, believed, mode)
+        self.slot.env, self.slot.offer = env, offer
+        return offer
+
+    def play(
+        self,
+        items: Sequence[Any],
+        env: EscGridEnv,
+        believed: BeliefSource,
+        offer: Offer,
+        *,
+        max_steps: int,
+        on_step: StepHook | None = None,
+    ) -> ChunkResult:
+        expert = self.slot.expert
+
+        def both(step: int, events: list[Event]) -> None:
+            if on_step is not None:
+                on_step(step, events)
+            if expert is not None:
+                expert.observe(step, events)
+
+        return super().play(items, env, believed, offer, max_steps=max_steps, on_step=both)
+
+
+class TeacherBackend(Backend):
+    """Replies with the slot's expert's choice and records every decision."""
+
+    name = "expert"
+    bound_schemas = True
+
+    def __init__(self, slot: Slot) -> None:
+        self.slot = slot
+        self.model = "expert"
+
+    def _generate(
+        self, messages: list[ChatMessage], json_schema: dict[str, Any] | None, options: CallOptions
+    ) -> Generation:
+        slot = self.slot
+        if slot.expert is None or slot.env is None or slot.offer is None or slot.offer.menu is None:
+            raise ExpertStuck("the teacher runs only under the choices interface with an expert")
+        pick = slot.expert.choose(slot.env, slot.offer.menu)
+        if pick is None:
+            raise ExpertStuck(f"the {slot.expert.name} has no option on this menu")
+        text = reply_text(pick.number, pick.reasoning)
+        slot.decisions.append(Recorded(list(messages), text, pick.number, len(slot.offer.menu)))
+        prompt = "".join(m.content for m in messages)
+        return Generation(text, estimate_tokens(prompt), estimate_tokens(text))
+
+    def _identity(self) -> dict[str, Any]:
+        return {}
