@@ -159,9 +159,15 @@ class _Run:
         return None
 
     def _decide(self, model: Model, belief: Belief) -> Found | None:
-        """The next plan, by the agent's strategy; the goal once no test is left."""
-        found = STRATEGIES[self.agent.strategy](self, model, belief)
-        return found if found is not None else self.order.goal_plan(model, belief)
+        """The next plan, by the agent's strategy; the goal once no test is left; with neither,
+        the tests found out of reach before the memory knew what it knows now."""
+        while True:
+            found = STRATEGIES[self.agent.strategy](self, model, belief)
+            if found is not None:
+                return found
+            goal = self.order.goal_plan(model, belief)
+            if goal is not None or not self.order.readmit(model):
+                return goal  # else: stuck, but tests proved out of reach earlier may not be now
 
     def _survey(self, model: Model, belief: Belief) -> Found | None:
         return self.order.next_test(model, belief)

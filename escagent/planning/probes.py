@@ -38,6 +38,7 @@ from .believed import (
     Press,
     Push,
     Release,
+    SearchStats,
     Situation,
     Walk,
     colour,
@@ -67,6 +68,9 @@ class TestOrder:
     def __init__(self, max_expansions: int = 3000) -> None:
         self.max_expansions = max_expansions
         self.tried: set[Situation] = set()
+        #: Situations a complete search proved out of reach, with the verified rules of that
+        #: proof (see :meth:`readmit`).
+        self.unreached: dict[Situation, frozenset[Any]] = {}
         #: (situation, belief key, move) instances not to plan (e.g. found unsafe).
         self.banned: set[tuple[Situation, tuple[bytes, bytes, int, str | None], Move]] = set()
 
@@ -82,7 +86,6 @@ class TestOrder:
         for cls in sorted(set(wanted.values())):
             keys = {k for k, r in wanted.items() if r == cls}
             if keys <= hopeless:  # its search would spend its whole budget and find nothing
-                self.tried |= keys
                 continue
 
             def rank(
@@ -96,6 +99,7 @@ class TestOrder:
                     return cls, _STUCK_COST * (2 - min(2, _mobility(model, b, m.cell)))
                 return cls, 0
 
+            stats = SearchStats()
             found = search(
                 model,
                 belief,
@@ -103,11 +107,25 @@ class TestOrder:
                 prune=prune,
                 heuristic=_test_heuristic(model, belief, keys),
                 max_expansions=self.max_expansions,
+                stats=stats,
             )
             if found is not None:
                 return found
-            self.tried |= keys
+            if stats.exhausted:  # out of reach with what is verified now, maybe not later
+                self.unreached.update(dict.fromkeys(keys, model.k.rules))
+            else:
+                self.tried |= keys  # out of budget: given up for this episode
         return None
+
+    def readmit(self, model: Model) -> bool:
+        """Ask again for the situations proved out of reach with fewer verified rules than
+        ``model`` has (what was learned since may open a way to them); whether there were any.
+        The explorer calls this only when neither a test nor the goal is left, so an episode
+        that finds its way is the same as without it."""
+        stale = [s for s, rules in self.unreached.items() if rules != model.k.rules]
+        for s in stale:
+            del self.unreached[s]
+        return bool(stale)
 
     def goal_plan(self, model: Model, belief: Belief) -> Found | None:
         """The cheapest plan found to the goal over predicted interactions only."""
@@ -122,7 +140,7 @@ class TestOrder:
 
     def rank(self, model: Model, key: Situation) -> int | None:
         """The class of a test situation (lower first; None: never tested)."""
-        if key in self.tried:
+        if key in self.tried or key in self.unreached:
             return None
         return _RANKS[type(key)](model, key)
 

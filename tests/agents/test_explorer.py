@@ -46,6 +46,24 @@ def test_solves_without_any_llm_from_an_empty_memory(level: str) -> None:
     assert record.steps < 200
 
 
+@pytest.mark.parametrize("level", ["lvl_11", "lvl_12"])
+def test_solves_the_multi_push_levels_from_an_empty_memory(level: str) -> None:
+    record = ExplorerAgent().run(level, seed=0)
+    assert record.completed, (record.error, record.plan)
+    assert _replay_completes(record) and record.extra["world_model_precision"] == 1.0
+    if level == "lvl_12":
+        # the key crate's push into the cyan door is out of reach until purple crates are known
+        # to move; the order asks again once neither a test nor the goal is left
+        tests = record.extra["tests"]
+        assert tests.index("push purple cyan floor") > tests.index("push purple floor floor")
+        # one key: absorbed into a crate, it cannot also open the door (one episode shows one)
+        assert set(record.extra["gold_missing"]) == {
+            "push(orange into yellow) -> orange becomes purple, yellow disappears",
+            "blocks(cyan)",
+            "opens(carrying yellow, cyan)",
+        }
+
+
 def test_curriculum_discovers_every_gold_rule_then_solves(tmp_path: Path) -> None:
     db = tmp_path / "curriculum.db"
     for i, level in enumerate(CURRICULUM):
