@@ -31,7 +31,8 @@ from escagent.planning.oracle import solve_level
 #: The closed-loop rows share one budget (300 environment steps, 6 planner calls), so the embedded
 #: model is compared with a random-choice planner in the same loop and with the LLM-free explorer.
 _LOOP = {"env_steps": 300, "llm_calls": 6, "chunk": 4, "max_tokens": 96, "retries": 0}
-_GEMMA = {**_LOOP, "backend_options": {"n_threads": 1}}
+#: The embedded model's calls may take minutes on a loaded machine: 30 min before a timeout.
+_GEMMA = {**_LOOP, "backend_options": {"n_threads": 1}, "timeout_s": 1800}
 #: ``*-choices`` rows use the ``choices`` menu (a chunk of up to 4 choices per reply); the others
 #: the default ``skills`` interface (a chunk of up to 4 skills). ``first-choice`` always takes
 #: option 1 (the menu's top-ranked option): the yardstick for a model that only repeats "1".

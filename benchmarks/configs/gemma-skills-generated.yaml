@@ -1,8 +1,9 @@
 # The `feedback-gemma` row of benchmarks/agents.py on the shipped generated test sets
 # (issue 12), as a resumable sweep: the untrained embedded Gemma 3 270M under `skills`, same
 # budgets as the thesis-level rows (300 environment steps, 6 planner calls of up to 4, 96 output
-# tokens, no retries, one thread), seed 0. Levels are listed index-major (level 000 of every set,
-# then 001, ...), so a sweep stopped early has played the first N levels of every set.
+# tokens, no retries, one thread, 30 min per call before a timeout), seed 0. Levels are listed
+# index-major (level 000 of every set, then 001, ...), so a sweep stopped early has played the
+# first N levels of every set.
 name: gemma-skills-generated
 description: "feedback loop, embedded Gemma 3 270M (untrained), skills, the 8 generated test sets (240 levels), seed 0"
 levels:
@@ -258,3 +259,4 @@ agents:
       backend: llamacpp
       backend_options: {n_threads: 1}
       actions: skills
+      timeout_s: 1800

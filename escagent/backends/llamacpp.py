@@ -153,9 +153,21 @@ def _llama_cpp() -> Any:
     return llama_cpp
 
 
+#: JSON allows no raw control character inside a string, but llama-cpp-python's schema converter
+#: lets its ``char`` rule match one (abetlen/llama-cpp-python#1259; llama.cpp's own converter
+#: excludes them since ggml-org/llama.cpp#5888), so the grammar admitted replies that do not parse
+#: (a newline inside ``reasoning``). The rule is narrowed to what JSON accepts.
+_LOOSE_CHAR = r'char ::= [^"\\] |'
+_STRICT_CHAR = r'char ::= [^"\\\x7F\x00-\x1F] |'
+
+
 @lru_cache(maxsize=64)
 def _grammar(schema_json: str) -> Any:
-    return _llama_cpp().LlamaGrammar.from_json_schema(schema_json, verbose=False)
+    """The grammar every reply to ``schema_json`` is sampled under: only JSON that parses."""
+    from llama_cpp.llama_grammar import json_schema_to_gbnf
+
+    gbnf = json_schema_to_gbnf(schema_json).replace(_LOOSE_CHAR, _STRICT_CHAR)
+    return _llama_cpp().LlamaGrammar.from_string(gbnf, verbose=False)
 
 
 def load_model(path: Path, n_ctx: int, n_threads: int, chat_format: str | None) -> tuple[Any, Any]:

@@ -89,3 +89,32 @@ def test_real_gemma_structured_reply() -> None:
         messages, None, CallOptions(max_tokens=60, timeout_s=1e-6, retries=0)
     )
     assert stopped.record.error_kind == "timeout" and stopped.record.output_tokens <= 2
+
+
+def test_string_grammar_excludes_raw_control_characters() -> None:
+    """The converter's loose string rule is the one replaced (an upstream change would make the
+    replacement a no-op silently), and the replaced grammar still compiles."""
+    import json
+
+    from llama_cpp.llama_grammar import json_schema_to_gbnf
+
+    schema = json.dumps(Answer.model_json_schema(), sort_keys=True)
+    assert llamacpp._LOOSE_CHAR in json_schema_to_gbnf(schema)
+    assert llamacpp._grammar(schema) is not None
+
+
+class Poem(BaseModel):
+    poem: str = Field(max_length=40)
+
+
+@pytest.mark.slow
+def test_real_gemma_reply_never_holds_a_raw_newline() -> None:
+    """Asked for lines, the base model writes a newline inside the string; under llama-cpp-python's
+    own string rule that reply was invalid JSON. The narrowed grammar makes it parse."""
+    backend = LlamaCppBackend(n_threads=1)
+    ask = "Write a short poem of three lines about a robot, one line per line."
+    reply = backend.complete(
+        [ChatMessage(role="user", content=ask)], Poem, CallOptions(max_tokens=60, retries=0)
+    )
+    assert reply.ok, reply.record
+    assert not any(ord(c) < 0x20 for c in reply.value.poem)
