@@ -165,9 +165,13 @@ class _Run:
             found = STRATEGIES[self.agent.strategy](self, model, belief)
             if found is not None:
                 return found
-            goal = self.order.goal_plan(model, belief)
-            if goal is not None or not self.order.readmit(model):
-                return goal  # else: stuck, but tests proved out of reach earlier may not be now
+            if not self.order.stale(model):
+                return self.order.goal_plan(model, belief)
+            # tests proved out of reach earlier may not be now: first a quick look for the goal
+            goal = self.order.goal_plan(model, belief, quick=True)
+            if goal is not None:
+                return goal
+            self.order.readmit(model)
 
     def _survey(self, model: Model, belief: Belief) -> Found | None:
         return self.order.next_test(model, belief)

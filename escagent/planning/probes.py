@@ -122,20 +122,25 @@ class TestOrder:
         ``model`` has (what was learned since may open a way to them); whether there were any.
         The explorer calls this only when neither a test nor the goal is left, so an episode
         that finds its way is the same as without it."""
-        stale = [s for s, rules in self.unreached.items() if rules != model.k.rules]
+        stale = self.stale(model)
         for s in stale:
             del self.unreached[s]
         return bool(stale)
 
-    def goal_plan(self, model: Model, belief: Belief) -> Found | None:
-        """The cheapest plan found to the goal over predicted interactions only."""
+    def stale(self, model: Model) -> list[Situation]:
+        """The situations proved out of reach with fewer verified rules than ``model`` has."""
+        return [s for s, rules in self.unreached.items() if rules != model.k.rules]
+
+    def goal_plan(self, model: Model, belief: Belief, quick: bool = False) -> Found | None:
+        """The cheapest plan found to the goal over predicted interactions only (``quick``: with
+        a test search's budget instead of four times as much)."""
         return search(
             model,
             belief,
             _no_test,
             goal=True,
             heuristic=goal_distance(model, belief),
-            max_expansions=self.max_expansions * 4,
+            max_expansions=self.max_expansions * (1 if quick else 4),
         )
 
     def rank(self, model: Model, key: Situation) -> int | None:
