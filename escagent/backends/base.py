@@ -54,6 +54,7 @@ from .schema import (
     bounded_json_schema,
     parse_reply,
 )
+from .watch import metered_call
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 Role = Literal["system", "user", "assistant"]
@@ -255,44 +256,47 @@ class Backend(ABC):
         msgs = as_messages(messages)
         opts = options or CallOptions()
         json_schema = self._model_schema(schema)
-        started = time.perf_counter()
-        tokens_in = tokens_out = 0
-        attempt = 0  # retries after a bad reply (each shifts the seed)
-        transient = 0  # retries after a server failure (remote backends: same seed, backoff)
-        throttled = 0
-        waited = 0.0
-        while True:
-            attempt_opts = (
-                opts if attempt == 0 else opts.model_copy(update={"seed": opts.seed + attempt})
-            )
-            text, result, used_in, used_out, retry_after = self._attempt(
-                msgs, schema, json_schema, attempt_opts
-            )
-            tokens_in += used_in
-            tokens_out += used_out
-            if result.ok:
-                break
-            server_failed = result.error_kind in TRANSIENT_KINDS
-            throttled += int(server_failed)
-            if self.remote and server_failed:
-                if transient >= opts.transient_retries:
+        with metered_call(self.name, self.model) as meter:
+            started = time.perf_counter()
+            tokens_in = tokens_out = 0
+            attempt = 0  # retries after a bad reply (each shifts the seed)
+            transient = 0  # retries after a server failure (remote backends: same seed, backoff)
+            throttled = 0
+            waited = 0.0
+            while True:
+                attempt_opts = (
+                    opts if attempt == 0 else opts.model_copy(update={"seed": opts.seed + attempt})
+                )
+                text, result, used_in, used_out, retry_after = self._attempt(
+                    msgs, schema, json_schema, attempt_opts
+                )
+                tokens_in += used_in
+                tokens_out += used_out
+                if meter is not None:
+                    meter.before = tokens_out
+                if result.ok:
                     break
-                wait = backoff_wait(transient, opts, retry_after)
-                if waited + wait > opts.retry_budget_s:
-                    result = ParseResult(
-                        None,
-                        result.error_kind,
-                        f"{result.error} (gave up: the next wait of {wait:.1f}s would pass "
-                        f"retry_budget_s={opts.retry_budget_s:g})",
-                    )
+                server_failed = result.error_kind in TRANSIENT_KINDS
+                throttled += int(server_failed)
+                if self.remote and server_failed:
+                    if transient >= opts.transient_retries:
+                        break
+                    wait = backoff_wait(transient, opts, retry_after)
+                    if waited + wait > opts.retry_budget_s:
+                        result = ParseResult(
+                            None,
+                            result.error_kind,
+                            f"{result.error} (gave up: the next wait of {wait:.1f}s would pass "
+                            f"retry_budget_s={opts.retry_budget_s:g})",
+                        )
+                        break
+                    self._sleep(wait)
+                    waited += wait
+                    transient += 1
+                    continue
+                if attempt >= opts.retries:
                     break
-                self._sleep(wait)
-                waited += wait
-                transient += 1
-                continue
-            if attempt >= opts.retries:
-                break
-            attempt += 1
+                attempt += 1
         record = LLMCall(
             backend=self.name,
             model=self.model,

@@ -26,7 +26,9 @@ does not declare is not sent, and the call's record (``LLMCall.sampling``) lists
 sent. ``pass_options=True`` also sends the undeclared ones as call keyword arguments (for models
 that accept anything); ``False`` sends none and records the model's own settings.
 ``options.extra`` is always passed as call keyword arguments. ``timeout_s`` is enforced around the
-call.
+call. A watched call (:mod:`.watch`, the CLI's spinner) asks a model that declares ``streaming``
+(and ``stream_usage``, so that the token counts stay in the record) to stream, and counts the
+tokens LangChain's callbacks report; unwatched calls are made exactly as before.
 
 Unreachable servers, rejected credentials and unknown models raise
 :class:`~escagent.backends.base.BackendUnavailable`; other provider errors are recorded per call.
@@ -36,11 +38,12 @@ from __future__ import annotations
 
 import importlib
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Literal
 
 from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
 from .deadline import call_within
+from .watch import progress_reporter
 
 #: Exception class names (anywhere in the cause chain) meaning "this backend cannot work here".
 FATAL_ERROR_NAMES = frozenset(
@@ -142,6 +145,31 @@ def _partial_text(err: BaseException) -> str:
     return content if isinstance(content, str) else ""
 
 
+#: Fields a chat model may declare that make it stream (and keep usage counts when it does).
+STREAMING_FIELDS = ("streaming", "stream_usage")
+
+
+def _streaming(model: Any) -> Any:
+    """A copy of ``model`` that streams, when it declares how; else ``model`` itself."""
+    update = {f: True for f in STREAMING_FIELDS if f in type(model).model_fields}
+    return model.model_copy(update=update) if "streaming" in update else model
+
+
+def _token_counter(report: Callable[[int], None]) -> Any:
+    """A LangChain callback handler counting streamed tokens into ``report``."""
+    from langchain_core.callbacks import BaseCallbackHandler
+
+    class TokenCounter(BaseCallbackHandler):
+        tokens = 0
+
+        def on_llm_new_token(self, token: Any, **kwargs: Any) -> None:
+            if token:
+                self.tokens += 1
+                report(self.tokens)
+
+    return TokenCounter()
+
+
 class LangChainBackend(Backend):
     """A LangChain chat model (an instance, or an import path plus ``model_kwargs``)."""
 
@@ -235,11 +263,18 @@ class LangChainBackend(Backend):
     ) -> Generation:
         lc_messages = _to_langchain(messages)
         model, kwargs, _ = self._prepared(options)
+        report = progress_reporter()
+        config: dict[str, Any] = {}
+        if report is not None:
+            model = _streaming(model)
+            config["callbacks"] = [_token_counter(report)]
         runnable = self._structured_runnable(model, json_schema) if json_schema else None
         target = runnable if runnable is not None else model
         try:
             out = call_within(
-                lambda: target.invoke(lc_messages, **kwargs), options.timeout_s, "the chat model"
+                lambda: target.invoke(lc_messages, config or None, **kwargs),
+                options.timeout_s,
+                "the chat model",
             )
         except TimeoutError:
             raise

@@ -14,6 +14,9 @@ Facts that shaped this module (measured on this machine):
   grammar built from the JSON schema, so they always parse. Every string and list of the schema is
   bounded first (:func:`~escagent.backends.schema.bounded_json_schema`), or a free string runs to
   ``max_tokens``.
+* Generation is not streamed: the stopping criterion that enforces the deadline is called once per
+  generated token and reports the count to a call watcher (:mod:`.watch`), with no change to
+  decoding.
 * Generation speed collapses when the threads compete with other processes for cores (two threads
   on two busy cores was 40x slower than one). ``n_threads`` therefore defaults to the cores that
   are actually free (CPU affinity minus the load average); override it with the argument or the
@@ -37,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
+from .watch import stream_progress
 
 THREADS_ENV = "ESCAGENT_LLAMA_THREADS"
 DEFAULT_MAX_TOKENS = 512
@@ -288,8 +292,9 @@ class LlamaCppBackend(Backend):
         deadline = time.monotonic() + options.timeout_s if options.timeout_s else None
         timed_out = False
 
-        def past_deadline(_ids: Any, _logits: Any) -> bool:
+        def past_deadline(ids: Any, _logits: Any) -> bool:
             nonlocal timed_out
+            stream_progress(len(ids) - len(prompt))  # called once per generated token
             timed_out = deadline is not None and time.monotonic() > deadline
             return timed_out
 

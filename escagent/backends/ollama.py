@@ -6,6 +6,9 @@ response model as Ollama's ``format``, which the server enforces while decoding.
 onto Ollama options: ``temperature``, ``seed``, ``num_ctx``, ``max_tokens`` -> ``num_predict``;
 ``options.extra`` entries are passed as further Ollama options (``top_k``, ``repeat_penalty``, ...).
 ``timeout_s`` bounds each request as a whole (not each read: a trickling server cannot hold it).
+A watched call (:mod:`.watch`, the CLI's spinner) is streamed, each chunk one token, and its
+final chunk carries the same counts and stop reason as an unstreamed reply; unwatched calls are
+not streamed.
 
 Every call records the server it went to. A timeout, HTTP 429/5xx or a dropped connection is a
 failure of the server, retried after a backoff that honours the server's ``Retry-After`` (see
@@ -27,6 +30,7 @@ from typing import Any
 
 from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
 from .deadline import call_within
+from .watch import stream_progress, watched
 
 DEFAULT_MODEL = "qwen2.5:14b"
 DEFAULT_HOST = "http://127.0.0.1:11434"
@@ -136,6 +140,7 @@ class OllamaBackend(Backend):
             **options.extra,
         }
         self._last.retry_after = None
+        stream = watched()
         try:
             response = self._client_for(options.timeout_s).chat(
                 model=self.model,
@@ -143,7 +148,10 @@ class OllamaBackend(Backend):
                 format=json_schema,
                 options=ollama_options,
                 keep_alive=self.keep_alive,
+                stream=stream,
             )
+            if stream:
+                response = _joined(response)
         except ConnectionError:
             raise _unreachable(self.host) from None
         except httpx.ConnectTimeout:
@@ -171,6 +179,23 @@ class OllamaBackend(Backend):
 
     def _identity(self) -> dict[str, Any]:
         return {}
+
+
+def _joined(chunks: Any) -> Any:
+    """A streamed chat reply read to its end as one reply: the text joined, the counts and stop
+    reason of the final chunk; the number of chunks so far is reported as tokens."""
+    import ollama
+
+    parts: list[str] = []
+    last: Any = None
+    for n, chunk in enumerate(chunks, start=1):
+        parts.append(chunk.message.content or "")
+        last = chunk
+        stream_progress(n)
+    if last is None:
+        raise GenerationError("backend_error", "Ollama ended the stream without a reply")
+    message = ollama.Message(role="assistant", content="".join(parts))
+    return last.model_copy(update={"message": message})
 
 
 def _model_names(listing: Any) -> set[str]:

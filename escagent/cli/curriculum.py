@@ -45,6 +45,12 @@ def curriculum(
         help="Held-out levels or sets (generated:test-crate_button) on which to score the world "
         "model's predictions after every level (repeatable).",
     ),
+    quiet: bool = typer.Option(
+        False,
+        "--quiet",
+        "-q",
+        help="No spinner during model calls (never shown when stderr is not a terminal).",
+    ),
 ) -> None:
     """Play LEVELS in order with AGENT, carrying one memory; any other option is the agent's."""
     import json
@@ -53,7 +59,9 @@ def curriculum(
     from rich.table import Table
 
     from escagent.backends import BackendError
+    from escagent.backends.watch import watching_calls
 
+    from .live import call_spinner
     from .run import (
         OptionError,
         agent_factory,
@@ -84,7 +92,8 @@ def curriculum(
         for level in [name.strip() for name in levels.split(",") if name.strip()]:
             where = getattr(instance, "memory_location", f"memory {memory!r}")
             typer.echo(f"{agent} on {level}; {where}", err=True)
-            records.append(instance.run(level, seed=seed))
+            with watching_calls(call_spinner(quiet)):
+                records.append(instance.run(level, seed=seed))
     except BackendError as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(1) from None

@@ -544,6 +544,12 @@ def run(
     agent_options: bool = typer.Option(
         False, "--agent-options", help="List the chosen agent's own options and exit."
     ),
+    quiet: bool = typer.Option(
+        False,
+        "--quiet",
+        "-q",
+        help="No spinner during model calls (never shown when stderr is not a terminal).",
+    ),
 ) -> None:
     """Play one episode of LEVEL with AGENT and print its plan, actions and outcome.
 
@@ -552,6 +558,9 @@ def run(
     options the single-shot agent runs on the embedded Gemma 3 270M.
     """
     from escagent.backends import BackendError
+    from escagent.backends.watch import watching_calls
+
+    from .live import call_spinner
 
     try:
         factory = agent_factory(agent)
@@ -580,7 +589,8 @@ def run(
         location = getattr(instance, "memory_location", None)
         if location:  # every run says where its memory lives (stderr: --json keeps stdout clean)
             typer.echo(location, err=True)
-        record = instance.run(level, seed=seed, observer=live)
+        with watching_calls(call_spinner(quiet)):
+            record = instance.run(level, seed=seed, observer=live)
     except BackendError as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(1) from None

@@ -8,7 +8,8 @@ Faults per instance: ``fault`` (a :class:`Behaviour` for every chat request, e.g
 HTTP 429 with a ``Retry-After`` header) overrides the script, and :meth:`StandIn.go_down` closes the
 listening socket so that the server refuses connections from then on, as a crashed one does.
 ``answer_limit`` holds every chat request after that many until ``release`` is set: a test can stop
-a client mid-call knowing exactly how far it got, with no timing involved.
+a client mid-call knowing exactly how far it got, with no timing involved. A request with
+``"stream": true`` is answered in Ollama's streamed form (JSON lines).
 """
 
 from __future__ import annotations
@@ -130,18 +131,36 @@ def _handler(state: StandIn) -> type[BaseHTTPRequestHandler]:
                 return
             with state._lock:
                 state.served += 1
-            self._send(
-                200,
-                {
-                    "model": body["model"],
-                    "created_at": "2025-01-01T00:00:00Z",
-                    "message": {"role": "assistant", "content": step.content},
-                    "done": True,
-                    "done_reason": step.done_reason,
-                    "prompt_eval_count": step.prompt_eval_count,
-                    "eval_count": step.eval_count,
-                },
-            )
+            final = {
+                "model": body["model"],
+                "created_at": "2025-01-01T00:00:00Z",
+                "message": {"role": "assistant", "content": step.content},
+                "done": True,
+                "done_reason": step.done_reason,
+                "prompt_eval_count": step.prompt_eval_count,
+                "eval_count": step.eval_count,
+            }
+            if body.get("stream"):
+                self._stream(final, step.content)
+            else:
+                self._send(200, final)
+
+        def _stream(self, final: dict[str, Any], content: str) -> None:
+            """Ollama's streamed form: one JSON line per piece of the reply (three characters
+            here), then a line with ``done`` and the counts."""
+            self.send_response(200)
+            self.send_header("Content-Type", "application/x-ndjson")
+            self.end_headers()
+            pieces = [content[i : i + 3] for i in range(0, len(content), 3)]
+            for piece in pieces:
+                line = {**final, "message": {"role": "assistant", "content": piece}, "done": False}
+                for key in ("done_reason", "prompt_eval_count", "eval_count"):
+                    line.pop(key)
+                self.wfile.write(json.dumps(line).encode() + b"\n")
+                self.wfile.flush()
+            last = {**final, "message": {"role": "assistant", "content": ""}}
+            self.wfile.write(json.dumps(last).encode() + b"\n")
+            self.close_connection = True
 
     return Handler
 

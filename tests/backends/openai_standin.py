@@ -1,6 +1,8 @@
 """A tiny stand-in for an OpenAI-compatible server (vLLM, llama.cpp server, LM Studio) on
 127.0.0.1, stdlib only: ``GET /v1/models`` lists its models, ``POST /v1/chat/completions``
-answers from a queue of replies (then ``default``) and records every request body."""
+answers from a queue of replies (then ``default``) and records every request body. A request with
+``"stream": true`` is answered as server-sent events (one chunk per three characters, the usage
+last when ``stream_options.include_usage`` asks for it), as those servers stream."""
 
 from __future__ import annotations
 
@@ -68,6 +70,9 @@ def _handler(state: OpenAIStandIn) -> type[BaseHTTPRequestHandler]:
             if reply.status != 200:
                 self._send(reply.status, {"error": {"message": "server error"}})
                 return
+            if body.get("stream"):
+                self._stream(body, reply)
+                return
             message = {"role": "assistant", "content": reply.content}
             self._send(
                 200,
@@ -82,6 +87,33 @@ def _handler(state: OpenAIStandIn) -> type[BaseHTTPRequestHandler]:
                     "usage": {"prompt_tokens": 11, "completion_tokens": 7, "total_tokens": 18},
                 },
             )
+
+        def _stream(self, body: dict[str, Any], reply: Reply) -> None:
+            self.send_response(200)
+            self.send_header("Content-Type", "text/event-stream")
+            self.end_headers()
+            head = {
+                "id": f"chatcmpl-{len(state.requests)}",
+                "object": "chat.completion.chunk",
+                "created": 0,
+                "model": body["model"],
+            }
+
+            def event(choices: list[dict[str, Any]], **extra: Any) -> None:
+                data = json.dumps({**head, "choices": choices, **extra})
+                self.wfile.write(f"data: {data}\n\n".encode())
+                self.wfile.flush()
+
+            text = reply.content
+            for i in range(0, len(text), 3):
+                delta = {"content": text[i : i + 3], **({"role": "assistant"} if i == 0 else {})}
+                event([{"index": 0, "delta": delta, "finish_reason": None}])
+            event([{"index": 0, "delta": {}, "finish_reason": reply.finish_reason}])
+            if (body.get("stream_options") or {}).get("include_usage"):
+                usage = {"prompt_tokens": 11, "completion_tokens": 7, "total_tokens": 18}
+                event([], usage=usage)
+            self.wfile.write(b"data: [DONE]\n\n")
+            self.close_connection = True
 
     return Handler
 
