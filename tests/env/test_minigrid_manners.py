@@ -1,16 +1,20 @@
 """Importing escagent leaves MiniGrid alone: every stock MiniGrid environment has the same
 observation space under every MiniGrid wrapper before and after (it widened MiniGrid's global
-tables: 20 -> 29 one-hot channels); MiniGrid's wrappers on EscGridEnv."""
+tables: 20 -> 29 one-hot channels); every MiniGrid wrapper works on EscGridEnv, or its
+``escagent.env.wrappers`` variant does."""
 
 from __future__ import annotations
 
+import inspect
 import json
 import subprocess
 import sys
+from typing import Any
 
 import gymnasium
 import pytest
 from escagent.env import make
+from escagent.env import wrappers as escwrappers
 from escagent.env.minigrid_tables import COLOR_TO_IDX, OBJECT_TO_IDX
 from minigrid import wrappers
 
@@ -70,26 +74,77 @@ def test_escgrid_codes_extend_the_stock_tables_without_touching_them() -> None:
     assert {"crate", "button", "buttondoor", "keydoor", "falsewall"} <= set(OBJECT_TO_IDX)
 
 
-@pytest.mark.parametrize(
-    "wrapper",
-    [
-        wrappers.ImgObsWrapper,
-        wrappers.FullyObsWrapper,
-        wrappers.RGBImgObsWrapper,
-        wrappers.ReseedWrapper,
-        wrappers.ActionBonus,
-        wrappers.PositionBonus,
-        wrappers.DirectionObsWrapper,
-        wrappers.FlatObsWrapper,
-    ],
-)
-def test_minigrid_wrappers_run_on_escgrid(wrapper: type[gymnasium.Wrapper]) -> None:
-    env = wrapper(make("lvl_12", render_mode="rgb_array"))
+#: Every wrapper class MiniGrid ships, by name.
+STOCK = {
+    name: cls
+    for name, cls in sorted(vars(wrappers).items())
+    if inspect.isclass(cls)
+    and issubclass(cls, gymnasium.Wrapper)
+    and cls.__module__ == "minigrid.wrappers"
+}
+#: Arguments a stock wrapper cannot do without.
+REQUIRED: dict[str, dict[str, Any]] = {"NoDeath": {"no_death_types": ("lava",)}}
+
+
+def _play(env: gymnasium.Env[Any, Any]) -> None:
     obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
     for action in (2, 1, 2, 2, 0, 2):
         obs, *_ = env.step(action)
-    space = env.observation_space
-    assert space.contains(obs), f"{wrapper.__name__}: observation outside its space"
+        assert env.observation_space.contains(obs), "observation outside its space"
+
+
+def test_every_stock_wrapper_works_on_escgrid_or_has_a_variant() -> None:
+    assert len(STOCK) >= 15
+    assert set(STOCK) == set(escwrappers.STOCK_WORKS) | set(escwrappers.ALTERNATIVES)
+    assert not set(escwrappers.STOCK_WORKS) & set(escwrappers.ALTERNATIVES)
+
+
+@pytest.mark.parametrize("name", escwrappers.STOCK_WORKS)
+def test_stock_wrapper_runs_on_escgrid(name: str) -> None:
+    _play(STOCK[name](make("lvl_12", render_mode="rgb_array"), **REQUIRED.get(name, {})))
+
+
+@pytest.mark.parametrize("name", sorted(escwrappers.ALTERNATIVES))
+def test_escagent_variant_runs_where_the_stock_wrapper_cannot(name: str) -> None:
+    with pytest.raises((IndexError, KeyError, AssertionError)):
+        _play(STOCK[name](make("lvl_12", render_mode="rgb_array")))  # why the variant exists
+    variant = escwrappers.alternative(STOCK[name])
+    assert variant is not None and variant.__name__ == name
+    _play(variant(make("lvl_12", render_mode="rgb_array")))
+
+
+def test_one_hot_variant_decodes_back_to_the_observation() -> None:
+    env = escwrappers.OneHotPartialObsWrapper(make("lvl_12"))
+    plain = make("lvl_12")
+    image = env.reset(seed=0)[0]["image"]
+    codes = plain.reset(seed=0)[0]["image"]
+    types, colours = len(OBJECT_TO_IDX), len(COLOR_TO_IDX)
+    assert image.shape[-1] == types + colours + 3
+    assert (image.sum(axis=-1) == 3).all()  # one type, one colour, one state per cell
+    assert (image[..., :types].argmax(-1) == codes[..., 0]).all()
+    assert (image[..., types : types + colours].argmax(-1) == codes[..., 1]).all()
+    assert (image[..., types + colours :].argmax(-1) == codes[..., 2]).all()
+    assert image[..., OBJECT_TO_IDX["crate"]].any()  # lvl_12's own objects are encoded
+
+
+def test_symbolic_variant_names_escgrid_types_and_matches_stock_on_stock_envs() -> None:
+    env = escwrappers.SymbolicObsWrapper(make("lvl_12"))
+    image = env.reset(seed=0)[0]["image"]
+    level = make("lvl_12").level
+    x, y = level.start
+    assert tuple(image[x, y]) == (x, y, OBJECT_TO_IDX["agent"])
+    assert OBJECT_TO_IDX["crate"] in image[..., 2]
+    ours = escwrappers.SymbolicObsWrapper(gymnasium.make("MiniGrid-DoorKey-6x6-v0"))
+    theirs = wrappers.SymbolicObsWrapper(gymnasium.make("MiniGrid-DoorKey-6x6-v0"))
+    assert (ours.reset(seed=3)[0]["image"] == theirs.reset(seed=3)[0]["image"]).all()
+
+
+def test_rgb_partial_variant_is_the_agents_view() -> None:
+    env = escwrappers.RGBImgPartialObsWrapper(make("lvl_12"), tile_size=8)
+    image = env.reset(seed=0)[0]["image"]
+    assert image.shape == (7 * 8, 7 * 8, 3)
+    assert (image == env.unwrapped.get_frame(tile_size=8, agent_pov=True)).all()
 
 
 def test_ansi_render_mode_is_the_letter_grid_with_the_agent() -> None:
