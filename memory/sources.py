@@ -37,12 +37,13 @@ def memory_world_model(spec: str) -> list[Any]:
     rules of a recorded version): the "discovered" and "transferred" NLWM conditions."""
     from .api import Memory
     from .rules import parse_rule
-    from .store import MemoryStore, MemoryStoreError, default_db_path
+    from .store import MemoryLocationError, MemoryStore, MemoryStoreError, chosen_db_path
 
     db, name, version = parse_source(spec)
     try:  # read only: a world model condition never creates or changes a memory
-        store = MemoryStore(db or default_db_path(), read_only=True)
-    except MemoryStoreError as err:
+        path = chosen_db_path(db or None, f"memory:FILE::{name}")
+        store = MemoryStore(path, read_only=True)
+    except (MemoryLocationError, MemoryStoreError) as err:
         raise ValueError(f"nlwm {spec!r}: {err}") from None
     if name not in store.memories():
         known = ", ".join(store.memories()) or "none"

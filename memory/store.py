@@ -63,6 +63,37 @@ def default_db_path() -> Path:
     return Path(user_data_dir("escagent", appauthor=False)) / "memory.db"
 
 
+#: The ``--memory-db`` value naming the user's shared memory (:func:`default_db_path`).
+GLOBAL_DB = "global"
+
+
+class MemoryLocationError(ValueError):
+    """A command that reads or imports a memory was not told which database to use."""
+
+
+def chosen_db_path(db: str | Path | None, option: str = "--memory-db") -> Path:
+    """The memory database a command reading or importing a memory was asked for: a file, the
+    user's shared memory when asked for by name (``global``) or by setting ``$ESCAGENT_MEMORY_DB``,
+    and otherwise none: :class:`MemoryLocationError` says how to choose (the shared file is
+    never read or written unasked). ``option`` is how the message names the choice."""
+    if db is not None and str(db) == GLOBAL_DB:
+        return default_db_path()
+    if db is not None and str(db):
+        return Path(db).expanduser()
+    env = os.environ.get(ENV_DB)
+    if env:
+        return Path(env).expanduser()
+    from platformdirs import user_data_dir
+
+    shared = Path(user_data_dir("escagent", appauthor=False)) / "memory.db"
+    example = option.replace("FILE", "global") if "FILE" in option else f"{option} global"
+    given = option if "FILE" in option else f"{option} FILE"
+    raise MemoryLocationError(
+        f"which memory database? give {given} (the file an agent run wrote with --memory-db "
+        f"FILE), {example} for your shared memory ({shared}), or set {ENV_DB}"
+    )
+
+
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds")
 

@@ -21,7 +21,10 @@ memory_app = typer.Typer(
 
 FORMATS = ("table", "md", "json")
 NAME_HELP = "Memory (namespace) inside the database."
-DB_HELP = "Memory database (default: $ESCAGENT_MEMORY_DB or memory.db in the user data folder)."
+DB_HELP = (
+    "Memory database: a file, or 'global' for your shared memory (memory.db in the user data "
+    "folder); default: $ESCAGENT_MEMORY_DB, else required."
+)
 
 
 def register(app: typer.Typer) -> None:
@@ -36,9 +39,9 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
 def _store(db: Path | None, *, must_exist: bool = True, read_only: bool = False) -> MemoryStore:
     """The memory database; ``read_only`` for commands that only read (they open the file
     read-only and never create, migrate or change it)."""
-    from escagent.memory import MemoryStore, MemoryStoreError, default_db_path
+    from escagent.memory import MemoryStore, MemoryStoreError
 
-    path = db if db is not None else default_db_path()
+    path = _chosen(db)
     if must_exist and not path.exists():
         raise _fail(
             f"no memory database at {path}; run an agent with --memory-db {path}, or "
@@ -50,6 +53,22 @@ def _store(db: Path | None, *, must_exist: bool = True, read_only: bool = False)
         return MemoryStore(path, read_only=read_only)
     except MemoryStoreError as err:
         raise _fail(str(err)) from None
+
+
+def _chosen(db: Path | None) -> Path:
+    """The database the command was asked for (see :func:`~escagent.memory.store.chosen_db_path`);
+    said on stderr when it was not given on the command line."""
+    from escagent.memory.store import ENV_DB, GLOBAL_DB, MemoryLocationError, chosen_db_path
+
+    try:
+        path = chosen_db_path(db)
+    except MemoryLocationError as err:
+        raise _fail(str(err)) from None
+    if db is None:
+        typer.echo(f"memory database: {path} (from ${ENV_DB})", err=True)
+    elif str(db) == GLOBAL_DB:
+        typer.echo(f"memory database: {path} (the shared global memory)", err=True)
+    return path
 
 
 def _check_memory(store: MemoryStore, name: str) -> None:
@@ -260,14 +279,14 @@ def import_(
     """Add the rules of a JSON file; they are marked "given" until the environment confirms
     them (refuted and retracted rules in the file are skipped)."""
     from escagent.cli.paths import PathProblem, output_file
-    from escagent.memory import Memory, MemoryImportError, default_db_path, load_json
+    from escagent.memory import Memory, MemoryImportError, load_json
 
     try:
         data = load_json(file)
-        target = memory_db if memory_db is not None else default_db_path()
+        target = _chosen(memory_db)
         if not target.exists():
             output_file(target, "--memory-db")
-        store = _store(memory_db, must_exist=False)
+        store = _store(target, must_exist=False)
         imported, skipped = Memory.open(store, memory).import_data(data)
     except (MemoryImportError, PathProblem) as err:
         raise _fail(str(err)) from None
