@@ -44,7 +44,8 @@ def _csv(path: Path) -> list[dict[str, str]]:
 
 def test_report_folder_has_tables_figures_and_media(sweep_db: Path, tmp_path: Path) -> None:
     out = tmp_path / "rep"
-    made = build_report(sweep_db, out, gif_frames=12)
+    said: list[str] = []
+    made = build_report(sweep_db, out, gif_frames=12, progress=said.append)
     for name in TABLES:
         assert (out / "tables" / f"{name}.md").is_file() and (
             out / "tables" / f"{name}.csv"
@@ -65,6 +66,12 @@ def test_report_folder_has_tables_figures_and_media(sweep_db: Path, tmp_path: Pa
     assert "no figure by model" in index and "Two interaction measures" in index
     assert "Completion by level and agent" in index and "Thesis numbers: William Xia" in index
     assert (out / "headline.md").is_file()
+    # every long step says what it is doing and how far it got, not only the GIFs
+    assert "optimal step counts (the oracle's plan of each solved level)" in said
+    assert any(m.startswith("optimal plans: ") for m in said)
+    assert "table and figures by level" in said
+    assert any(m.startswith("overlays: 6/6 (") for m in said)
+    assert said[-1].startswith("GIFs: 12/12 (")
 
 
 def test_report_numbers(sweep_db: Path, tmp_path: Path) -> None:

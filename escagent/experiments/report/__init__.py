@@ -86,13 +86,15 @@ def build_report(
     report = Report(out_dir, len(episodes), *headline(episodes))
     say(f"{len(episodes)} episodes -> {out_dir}")
 
-    note = attach_optimal(episodes)
+    say("optimal step counts (the oracle's plan of each solved level)")
+    note = attach_optimal(episodes, _throttled(say, "optimal plans"))
     if note:
         report.notes.append(note)
     for axis in AXES:
         rows = group_rows(episodes, axis)
         if not rows:
             continue
+        say(f"table and figures by {AXES[axis][1]}")
         report.tables.append(
             rates_table(
                 tables_dir, rows, f"by_{axis}", f"Completion and interaction by {AXES[axis][1]}"
@@ -122,6 +124,7 @@ def build_report(
             )
             if made:
                 report.figures.append(made)
+    say("efficiency, world-model and comparison tables and figures")
     report.tables.append(efficiency_table(tables_dir, episodes, note))
     world_models = world_model_table(tables_dir, episodes)
     if world_models:
@@ -138,16 +141,13 @@ def build_report(
             report.figures.append(made)
     say(f"{len(report.tables)} tables, {len(report.figures)} figures")
     if media:
-        report.overlays = overlays(episodes, out_dir / "media" / "overlays")
+        say("overlays (every episode replayed, one picture per level and condition)")
+        report.overlays = overlays(
+            episodes, out_dir / "media" / "overlays", progress=_throttled(say, "overlays")
+        )
         say(f"{len(report.overlays)} overlays; writing {len(episodes)} GIFs")
-        step = max(1, len(episodes) // 10)
-
-        def gif_progress(done: int, total: int, name: str) -> None:
-            if done % step == 0 or done == total:
-                say(f"GIFs: {done}/{total} ({name})")
-
         report.gifs = episode_gifs(
-            episodes, out_dir / "media" / "gifs", gif_frames, progress=gif_progress
+            episodes, out_dir / "media" / "gifs", gif_frames, progress=_throttled(say, "GIFs")
         )
     _write_index(report, episodes)
     return report
@@ -162,6 +162,18 @@ INTERACTION_NOTE = (
     "agent that bumps crates around on lvl_3 without ever pressing the button scores 100% on "
     "the first and 0% on the second."
 )
+
+
+def _throttled(say: Callable[[str], None], what: str) -> Callable[..., None]:
+    """A ``progress(done, total[, name])`` callback saying ``what: done/total (name)`` about ten
+    times over the whole step, and at its end."""
+
+    def progress(done: int, total: int, name: str = "") -> None:
+        step = max(1, total // 10)
+        if done % step == 0 or done == total:
+            say(f"{what}: {done}/{total}" + (f" ({name})" if name else ""))
+
+    return progress
 
 
 def _write_index(report: Report, episodes: list[Episode]) -> None:

@@ -160,8 +160,12 @@ def optimal_steps_function() -> Callable[[str, int], int | None] | None:
     return optimal_steps
 
 
-def attach_optimal(episodes: Iterable[Episode]) -> str | None:
-    """Fill ``Episode.optimal`` for solved episodes; returns a note when it cannot."""
+def attach_optimal(
+    episodes: Iterable[Episode], progress: Callable[[int, int], None] | None = None
+) -> str | None:
+    """Fill ``Episode.optimal`` for solved episodes; returns a note when it cannot.
+    ``progress(done, total)`` follows the oracle's plans (one per level, per seed on ``*_rand``
+    levels; each can take seconds)."""
     function = optimal_steps_function()
     if function is None:
         return "the oracle planner (escagent.planning.oracle) is not available: no steps/optimal"
@@ -174,12 +178,19 @@ def attach_optimal(episodes: Iterable[Episode]) -> str | None:
             return None
         return int(value) if value else None
 
+    solved = [e for e in episodes if e.completed]
+    keys = {(e.level, _seed_for(e.level, e.seed)) for e in solved}
+    planned: set[tuple[str, int]] = set()
     failed: set[str] = set()
-    for e in episodes:
-        if e.completed:
-            e.optimal = optimal(e.level, _seed_for(e.level, e.seed))
-            if e.optimal is None:
-                failed.add(e.level)
+    for e in solved:
+        key = (e.level, _seed_for(e.level, e.seed))
+        e.optimal = optimal(*key)
+        if key not in planned:
+            planned.add(key)
+            if progress is not None:
+                progress(len(planned), len(keys))
+        if e.optimal is None:
+            failed.add(e.level)
     if failed:
         return f"no optimal step count for {', '.join(sorted(failed))}"
     return None

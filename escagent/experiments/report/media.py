@@ -132,8 +132,11 @@ def overlay(episodes: Sequence[Episode], path: Path, title: str) -> Path:
     return path
 
 
-def overlays(episodes: Sequence[Episode], folder: Path) -> list[Path]:
-    """One overlay per level and condition: ``folder/<level>/<condition>.png``."""
+def overlays(
+    episodes: Sequence[Episode], folder: Path, progress: Progress | None = None
+) -> list[Path]:
+    """One overlay per level and condition: ``folder/<level>/<condition>.png``; ``progress(done,
+    total, name)`` after each (every episode of the group is replayed)."""
     groups: dict[tuple[str, str], list[Episode]] = defaultdict(list)
     for e in episodes:
         groups[(e.level, e.condition())].append(e)
@@ -141,4 +144,6 @@ def overlays(episodes: Sequence[Episode], folder: Path) -> list[Path]:
     for (level, condition), group in groups.items():
         path = folder / slug(level) / f"{slug(condition)}.png"
         out.append(overlay(group, path, f"{level}: {condition}"))
+        if progress is not None:
+            progress(len(out), len(groups), f"{level}: {condition}")
     return out
