@@ -7,7 +7,7 @@ if [ ! -x /usr/bin/chromium ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq && apt-get install -y -qq --no-install-recommends chromium
 fi
-EXTRAS=dev,embedded,openai,rl,view,ray bash scripts/bootstrap.sh
+EXTRAS=dev,embedded,openai,rl,view,ray,train bash scripts/bootstrap.sh
 .venv/bin/ruff check .
 .venv/bin/ruff format --check .
 bash scripts/typecheck.sh

@@ -55,7 +55,9 @@ _INSTALL_HINT = (
     f"or pip install 'escagent[{EXTRA}]'"
 )
 
-_models: dict[tuple[str, int, int, str | None], tuple[Any, threading.Lock]] = {}
+#: (model, n_ctx, n_threads, chat_format, LoRA adapter file, adapter scale) -> (Llama, lock)
+_ModelKey = tuple[str, int, int, str | None, str | None, float]
+_models: dict[_ModelKey, tuple[Any, threading.Lock]] = {}
 _models_lock = threading.Lock()
 
 
@@ -174,9 +176,21 @@ def _grammar(schema_json: str) -> Any:
     return _llama_cpp().LlamaGrammar.from_string(gbnf, verbose=False)
 
 
-def load_model(path: Path, n_ctx: int, n_threads: int, chat_format: str | None) -> tuple[Any, Any]:
-    """The process-wide ``Llama`` for these load parameters, and the lock guarding it."""
-    key = (str(path), n_ctx, n_threads, chat_format)
+def load_model(
+    path: Path,
+    n_ctx: int,
+    n_threads: int,
+    chat_format: str | None,
+    lora: Path | None = None,
+    lora_scale: float = 1.0,
+) -> tuple[Any, Any]:
+    """The process-wide ``Llama`` for these load parameters, and the lock guarding it.
+
+    ``lora`` is a GGUF LoRA adapter file applied at ``lora_scale`` on top of the base model
+    (llama.cpp adds ``scale * alpha / r * B A x`` to each adapted projection; the base weights
+    stay quantized and untouched).
+    """
+    key = (str(path), n_ctx, n_threads, chat_format, str(lora) if lora else None, lora_scale)
     with _models_lock:
         if key in _models:
             return _models[key]
@@ -185,19 +199,39 @@ def load_model(path: Path, n_ctx: int, n_threads: int, chat_format: str | None) 
             raise BackendUnavailable(
                 f"GGUF model file not found: {path}; pass an existing .gguf path"
             )
+        # llama.cpp logs a line per adapted tensor while loading a LoRA ("cannot use buft
+        # CPU_REPACK, fallback to CPU": harmless); llama-cpp-python silences only the model load.
+        from llama_cpp._utils import suppress_stdout_stderr
+
         try:
-            llama = Llama(
-                model_path=str(path),
-                n_ctx=n_ctx,
-                n_threads=n_threads,
-                n_threads_batch=n_threads,
-                chat_format=chat_format,
-                verbose=False,
-            )
+            with suppress_stdout_stderr(disable=lora is None):
+                llama = _new_llama(Llama, path, n_ctx, n_threads, chat_format, lora, lora_scale)
         except (ValueError, RuntimeError, OSError) as err:
-            raise BackendUnavailable(f"llama.cpp could not load {path}: {err}") from None
+            what = f"{path} with the LoRA adapter {lora}" if lora else str(path)
+            raise BackendUnavailable(f"llama.cpp could not load {what}: {err}") from None
         _models[key] = (llama, threading.Lock())
         return _models[key]
+
+
+def _new_llama(
+    Llama: Any,
+    path: Path,
+    n_ctx: int,
+    n_threads: int,
+    chat_format: str | None,
+    lora: Path | None,
+    lora_scale: float,
+) -> Any:
+    """A new ``Llama`` for these load parameters (see :func:`load_model`)."""
+    return Llama(
+        model_path=str(path),
+        n_ctx=n_ctx,
+        n_threads=n_threads,
+        n_threads_batch=n_threads,
+        chat_format=chat_format,
+        verbose=False,
+        **({"lora_path": str(lora), "lora_scale": lora_scale} if lora else {}),
+    )
 
 
 def chat_formatter(llama: Any, chat_format: str | None) -> Any:
@@ -238,6 +272,11 @@ class LlamaCppBackend(Backend):
     ``chat_format`` defaults to ``"gemma"`` for the packaged model and to the GGUF's own chat
     template (llama-cpp's detection) for other files. ``n_ctx`` is the context size the model is
     loaded with (``options.num_ctx`` overrides it per call, loading a second copy if it differs).
+
+    ``adapter`` applies a LoRA adapter at ``adapter_scale``: a shipped adapter's name, a GGUF
+    LoRA file, or a peft adapter directory, converted once (see :mod:`escagent.backends.adapters`);
+    ``None``, ``"none"`` or ``"base"`` run the base model alone. The adapter's content hash is part
+    of the replay-cache identity, and the record's model reads ``<model>+lora:<adapter>``.
     """
 
     name = "llamacpp"
@@ -252,6 +291,8 @@ class LlamaCppBackend(Backend):
         max_string: int | None = None,
         max_items: int | None = None,
         model: str | Path | None = None,
+        adapter: str | Path | None = None,
+        adapter_scale: float = 1.0,
     ) -> None:
         if model is not None and model_path is not None and Path(model) != Path(model_path):
             raise ValueError("give the GGUF file as model_path or model, not both")
@@ -267,6 +308,26 @@ class LlamaCppBackend(Backend):
             self.max_string = max_string
         if max_items is not None:
             self.max_items = max_items
+        self._adapter_spec = adapter
+        self.adapter, self._lora, self.adapter_digest = _adapter_source(adapter)
+        self.adapter_scale = float(adapter_scale)
+        if self.adapter is not None:
+            self.model = f"{self.model}+lora:{self.adapter}"
+
+    @property
+    def lora_path(self) -> Path | None:
+        """The GGUF LoRA file applied (converting a peft directory on first use), if any."""
+        if self.adapter is None:
+            return None
+        if self._lora is None:
+            from .adapters import gguf_file
+            from .lora_gguf import AdapterError
+
+            try:
+                self._lora = gguf_file(str(self._adapter_spec), base_gguf=self.model_path)
+            except AdapterError as err:
+                raise BackendUnavailable(f"LoRA adapter {self.adapter!r}: {err}") from None
+        return self._lora
 
     @property
     def model_path(self) -> Path:
@@ -281,7 +342,12 @@ class LlamaCppBackend(Backend):
         StoppingCriteriaList = _llama_cpp().StoppingCriteriaList
 
         llama, lock = load_model(
-            self.model_path, options.num_ctx or self.n_ctx, self.n_threads, self.chat_format
+            self.model_path,
+            options.num_ctx or self.n_ctx,
+            self.n_threads,
+            self.chat_format,
+            self.lora_path,
+            self.adapter_scale,
         )
         chat = (
             fold_system(messages)
@@ -345,7 +411,30 @@ class LlamaCppBackend(Backend):
             "n_ctx": self.n_ctx,
             "max_string": self.max_string,
             "max_items": self.max_items,
+            **(
+                {"adapter": self.adapter_digest, "adapter_scale": self.adapter_scale}
+                if self.adapter is not None
+                else {}
+            ),
         }
+
+
+def _adapter_source(adapter: str | Path | None) -> tuple[str | None, Path | None, str | None]:
+    """``(name as recorded, GGUF file if already one, content hash)`` of an ``adapter`` option;
+    ``(None, None, None)`` for the base model. An adapter that names nothing usable raises a
+    ``ValueError`` (:class:`~escagent.backends.lora_gguf.AdapterError`) listing the shipped ones."""
+    from .adapters import NO_ADAPTER, peft_dir, shipped_adapters
+    from .lora_gguf import adapter_digest, file_digest
+
+    if adapter is None or str(adapter).strip().lower() in NO_ADAPTER:
+        return None, None, None
+    text = str(adapter)
+    path = Path(text).expanduser()
+    if text not in shipped_adapters() and path.is_file() and path.suffix == ".gguf":
+        return path.name, path, file_digest(path)
+    directory = peft_dir(text)
+    name = text if text in shipped_adapters() else directory.name
+    return name, None, adapter_digest(directory)
 
 
 def availability(**kwargs: Any) -> tuple[bool, str]:

@@ -35,6 +35,7 @@ BUILTIN_BACKENDS: dict[str, str] = {
     "openai": "escagent.backends.openai_compat:OpenAICompatBackend",
     "scripted": "escagent.backends.scripted:ScriptedBackend",
     "random": "escagent.backends.random_choice:RandomChoiceBackend",
+    "transformers": "escagent.backends.transformers_hf:TransformersBackend",
     "cached": "escagent.backends.cache:cached",
 }
 

@@ -1,0 +1,144 @@
+"""The trained embedded planner against its floors and ceilings, on paired levels and seeds.
+
+Usage: nice -n 10 .venv/bin/python benchmarks/trained_planner.py [--levels lvl_1,lvl_3]
+       [--seeds 10] [--rows trained-feedback,random-choices] [--adapter planner]
+       [--records out.jsonl] [--json out.json]
+
+Rows (:data:`ROWS`) share one budget (300 environment steps, 6 planner calls, one choice per
+reply under ``--actions choices``): the trained planner (the shipped LoRA adapter on the embedded
+Gemma 3 270M, ``--backend-opt adapter=NAME``) under feedback and discovery, the same model
+single-shot with the thesis prompt, the untrained Gemma under the same loop, the random-choice
+planner, the LLM-free explorer and the oracle. Per row: solved with a 95% Wilson interval, median
+seconds per planner decision (LLM-call latency), and McNemar's exact test of each row against the
+random-choice planner on the same (level, seed) pairs, plus the trained planner's single-shot vs
+feedback and discovery (world model) vs feedback contrasts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from typing import Any
+
+from escagent.agents import make_agent
+from escagent.metrics.stats import mcnemar_by_key, wilson
+
+_LOOP = {
+    "env_steps": 300,
+    "llm_calls": 6,
+    "chunk": 1,
+    "actions": "choices",
+    "max_tokens": 96,
+    "retries": 0,
+}
+_MEMORY = {"memory_db": ":memory:"}
+
+
+def _embedded(adapter: str) -> dict[str, Any]:
+    return {"backend": "llamacpp", "backend_options": {"n_threads": 1, "adapter": adapter}}
+
+
+def rows(adapter: str) -> dict[str, tuple[str, dict[str, Any]]]:
+    """Row label -> (agent name, options); ``adapter`` is the trained adapter's name or path."""
+    trained, base = _embedded(adapter), _embedded("none")
+    return {
+        "trained-feedback": ("feedback", {**_LOOP, **trained}),
+        "trained-discovery": ("discovery", {**_LOOP, **trained, **_MEMORY}),
+        "trained-single-shot": ("single-shot", {**trained, "max_tokens": 256}),
+        "gemma-feedback": ("feedback", {**_LOOP, **base}),
+        "gemma-discovery": ("discovery", {**_LOOP, **base, **_MEMORY}),
+        "random-choices": ("feedback", {**_LOOP, "backend": "random"}),
+        "explorer": ("explorer", {**_MEMORY, "max_steps": 300}),
+        "oracle": ("oracle", {}),
+    }
+
+
+CONTRASTS = [
+    ("trained-feedback", "trained-single-shot"),
+    ("trained-discovery", "trained-feedback"),
+    ("trained-feedback", "gemma-feedback"),
+]
+FLOOR = "random-choices"
+
+
+def decision_seconds(record: Any) -> list[float]:
+    """Latency of every planner call of an episode (closed-loop turns), or the episode's
+    seconds per call for an agent without turns (single-shot)."""
+    out = [float(t.call.latency_s) for t in record.turns if t.call is not None]
+    if not out and record.llm_calls:
+        out.append(record.seconds / record.llm_calls)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--levels", default="lvl_1,lvl_3,lvl_5,lvl_9,lvl_11,lvl_12")
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--adapter", default="planner", help="trained adapter: name or path")
+    parser.add_argument("--rows", default="", help="comma-separated rows (default: all)")
+    parser.add_argument("--records", default="", help="append every episode record (JSONL)")
+    parser.add_argument("--json", default="", help="write the summary here")
+    args = parser.parse_args()
+    table = rows(args.adapter)
+    chosen = [r for r in args.rows.split(",") if r] or list(table)
+    unknown = [r for r in chosen if r not in table]
+    if unknown:
+        parser.error(f"unknown rows {unknown}; known: {', '.join(table)}")
+    levels = [n for n in args.levels.split(",") if n]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    outcomes: dict[str, dict[tuple[str, int], bool]] = {r: {} for r in chosen}
+    latencies: dict[str, list[float]] = {r: [] for r in chosen}
+    wall: dict[str, float] = dict.fromkeys(chosen, 0.0)
+    for level in levels:
+        for seed in seeds:
+            for label in chosen:
+                name, options = table[label]
+                started = time.perf_counter()
+                record = make_agent(name, **options).run(level, seed=seed)
+                wall[label] += time.perf_counter() - started
+                outcomes[label][(level, seed)] = bool(record.completed)
+                latencies[label] += decision_seconds(record)
+                if args.records:
+                    with open(args.records, "a", encoding="utf-8") as handle:
+                        row = {"row": label, **record.model_dump(mode="json")}
+                        handle.write(json.dumps(row) + "\n")
+            print(f"# {level} seed {seed} done", flush=True)
+    summary: dict[str, Any] = {"levels": levels, "seeds": list(seeds), "rows": {}}
+    print("| row | solved | 95% Wilson | s/decision (median) | vs random-choices (McNemar p) |")
+    print("|---|---|---|---|---|")
+    for label in chosen:
+        won = sum(outcomes[label].values())
+        total = len(outcomes[label])
+        rate = wilson(won, total)
+        per = statistics.median(latencies[label]) if latencies[label] else None
+        versus = "-"
+        if FLOOR in outcomes and label != FLOOR:
+            test = mcnemar_by_key(outcomes[label], outcomes[FLOOR])
+            versus = f"{test.b}-{test.c}, p={test.p_value:.3g}"
+        per_text = f"{per:.2f}" if per is not None else "-"
+        print(
+            f"| {label} | {won}/{total} | [{rate.low:.0%}, {rate.high:.0%}] | {per_text} "
+            f"| {versus} |"
+        )
+        summary["rows"][label] = {
+            "solved": won,
+            "episodes": total,
+            "wilson": [rate.low, rate.high],
+            "seconds_per_decision": per,
+            "seconds": wall[label],
+        }
+    for a, b in CONTRASTS:
+        if a in outcomes and b in outcomes:
+            test = mcnemar_by_key(outcomes[a], outcomes[b])
+            print(f"- {a} vs {b}: only {a} {test.b}, only {b} {test.c}, p={test.p_value:.3g}")
+            summary.setdefault("contrasts", {})[f"{a} vs {b}"] = [test.b, test.c, test.p_value]
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as handle:
+            json.dump(summary, handle, indent=1)
+
+
+if __name__ == "__main__":
+    main()
