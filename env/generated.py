@@ -5,7 +5,10 @@ at each ``reset(seed=s)``, a verified level of the generator's ``train`` split (
 :mod:`escagent.levels.generate`) from the stream of ``s``: the same seed gives the same level, a
 reset without a seed continues the environment's random stream. ``levels=[...]`` instead draws
 uniformly from a fixed list (a shipped set: ``levels="generated:test-crate_button"``), for
-evaluation on held-out layouts. ``info`` of ``reset`` names the level and its proven optimum.
+evaluation on held-out layouts. ``info`` of ``reset`` names the level and its proven optimum; the
+name loads the same level back wherever a level is accepted (``--level
+generated:crate_button+key_keydoor@12x12/<seed>``, see :mod:`escagent.levels.drawn`; a shipped
+set's member by its ``generated:<set>/<index>``).
 
 The grid size is fixed per environment (the observation space is the grid's encoding), so one
 policy can train on the whole distribution.
@@ -17,7 +20,8 @@ from collections import OrderedDict
 from typing import Any
 
 from escagent.levels import Level, load_level
-from escagent.levels.generate import Spec, generate, parse_mechanics, parse_size
+from escagent.levels.drawn import draw_named
+from escagent.levels.generate import Spec, parse_mechanics, parse_size
 from escagent.levels.generated import expand_levels
 from escagent.levels.loader import GENERATED_PREFIX
 
@@ -81,13 +85,13 @@ class GeneratedEscGridEnv(EscGridEnv):
 
     def _draw(self, level_seed: int) -> Level:
         assert self._spec is not None
-        report = generate(self._spec, 1, level_seed, name_prefix=f"gen-s{level_seed}-")
-        if not report.levels:
+        level, report = draw_named(self._spec, level_seed)
+        if level is None:
             raise RuntimeError(
                 f"EscGrid-Gen-v0: no verified level in {report.draws} draws from seed "
                 f"{level_seed} ({dict(report.rejected)}); use a larger size or fewer mechanics"
             )
-        return report.levels[0]
+        return level
 
     def _level_for(self, level_seed: int) -> Level:
         if self._pool is not None:

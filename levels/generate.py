@@ -388,11 +388,13 @@ def _initial(world: object, level: Level) -> object:
 def verify(level: Level, budget: int = DEFAULT_BUDGET) -> tuple[int | None, str]:
     """(proven optimum, "") when ``level`` is solvable with a proven optimum and each of its
     ``discoveries`` is necessary; else (None, the reason it fails)."""
+    from escagent.planning.reach import reaches_goal
     from escagent.planning.search import BudgetExceeded, Search
     from escagent.planning.simulator import World
 
     world = World.from_grid(level.grid, max_steps=level.max_steps)
-    plan = Search(world).solve(_initial(world, level), max_configs=budget, beam=1)  # type: ignore[arg-type]
+    search = Search(world)
+    plan = search.solve(_initial(world, level), max_configs=budget, beam=1)  # type: ignore[arg-type]
     if not plan.solved:
         return None, "unsolvable" if plan.optimal else "unsolved within the budget"
     if not plan.optimal:
@@ -400,8 +402,17 @@ def verify(level: Level, budget: int = DEFAULT_BUDGET) -> tuple[int | None, str]
     cheap_first = sorted(level.discoveries, key=lambda m: m.value not in _INERT_GRID)
     for mechanic in cheap_first:
         w2, s2 = inert_world(level, mechanic)
+        same = mechanic.value in _INERT_RULE  # only an interaction is off: same layout
+        inert = Search(w2, tables_from=search if same else None)  # type: ignore[arg-type]
         try:
-            found, _, _ = Search(w2).bounded(s2, level.max_steps, max_configs=budget)  # type: ignore[arg-type]
+            # no goal among every reachable state (fewer than the budget): what the exact search
+            # below would conclude, in a fraction of its time
+            if not reaches_goal(inert, s2, max_configs=budget)[0]:  # type: ignore[arg-type]
+                continue
+        except BudgetExceeded:
+            pass
+        try:
+            found, _, _ = inert.bounded(s2, level.max_steps, max_configs=budget)  # type: ignore[arg-type]
         except BudgetExceeded:
             return None, f"{mechanic.value} necessity not proven within the budget"
         if found is not None:

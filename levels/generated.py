@@ -1,10 +1,12 @@
 """The shipped generated levels: frozen test sets under ``levels/generated/<set>/NNN.level``.
 
-A generated level is referred to as ``generated:<set>/<index>`` (``generated:test-crate_button/7``
-or ``/007``) wherever a level is accepted; ``generated:<set>`` names a whole set where a list of
-levels is accepted (sweep configs, ``escagent rl train --levels``, ``escagent memory score``), and
-:func:`expand_levels` turns it into its members. Each set's ``manifest.json`` records the generator
-command that made it (see :mod:`escagent.levels.generate`).
+A shipped generated level is referred to as ``generated:<set>/<index>``
+(``generated:test-crate_button/7`` or ``/007``) wherever a level is accepted; ``generated:<set>``
+names a whole set where a list of levels is accepted (sweep configs, ``escagent rl train
+--levels``, ``escagent memory score``), and :func:`expand_levels` turns it into its members. Each
+set's ``manifest.json`` records the generator command that made it (see
+:mod:`escagent.levels.generate`). A level the generator draws on demand (``EscGrid-Gen-v0``) is
+``generated:<mechanics>@<WxH>/<seed>`` (:mod:`.drawn`).
 """
 
 from __future__ import annotations
@@ -55,6 +57,15 @@ def expand_levels(refs: list[str] | tuple[str, ...]) -> list[str]:
 
 
 def _set_folder(name: str, ref: str) -> Path:
+    if "@" in name:
+        raise LevelError(
+            ref,
+            [
+                f"{ref!r} names a generator distribution, not a shipped set: a list of levels "
+                f"takes its draws one by one ('{GENERATED_PREFIX}{name}/<seed>'), and "
+                "`escagent rl train --levels` and EscGrid-Gen-v0 draw from it"
+            ],
+        )
     folder = GENERATED_DIR / name
     if not name or "/" in name or name.startswith(".") or not folder.is_dir():
         sets = shipped_sets()
@@ -69,8 +80,13 @@ def _set_folder(name: str, ref: str) -> Path:
 
 
 def load_generated(ref: str) -> Level:
-    """Load ``generated:<set>/<index>`` (the index with or without leading zeros)."""
+    """Load ``generated:<set>/<index>`` (the index with or without leading zeros), or a generator
+    draw ``generated:<mechanics>@<WxH>/<seed>`` (see :mod:`.drawn`)."""
     body = ref.removeprefix(GENERATED_PREFIX)
+    if "@" in body:
+        from .drawn import load_drawn  # runs the generator, which loads levels itself
+
+        return load_drawn(ref)
     name, sep, index = body.partition("/")
     folder = _set_folder(name, ref)
     if not sep:

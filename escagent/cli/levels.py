@@ -29,7 +29,8 @@ def register(app: typer.Typer) -> None:
 
 @levels_app.command("list")
 def list_levels() -> None:
-    """A table of every built-in level: objects (with counts) and intended discoveries."""
+    """A table of every built-in level (objects with counts, intended discoveries), then one of the
+    shipped generated test sets (reference, levels, mechanics, size, the command that made it)."""
     from collections import Counter
 
     from rich.console import Console
@@ -48,7 +49,36 @@ def list_levels() -> None:
         objects = ", ".join(f"{counts[ch]} {_OBJECT_NAMES[ch]}" for ch in "fwcpdktg" if counts[ch])
         goal = "random (x=19, y 6..15)" if level.random_goal else str(level.cells("g")[0])
         table.add_row(name, objects, ", ".join(d.value for d in level.discoveries), goal)
-    Console().print(table)
+    console = Console()
+    console.print(table)
+    console.print(generated_sets_table())
+
+
+def generated_sets_table() -> Any:
+    """The shipped generated sets as a rich table, from their manifests."""
+    from rich.table import Table
+
+    from escagent.levels.generated import manifest, set_members, shipped_sets
+    from escagent.levels.loader import GENERATED_PREFIX
+
+    table = Table(
+        title="Shipped generated test sets (one level: generated:<set>/<index>)", show_lines=True
+    )
+    table.add_column("set", style="bold", no_wrap=True)
+    table.add_column("levels", justify="right")
+    table.add_column("mechanics")
+    table.add_column("size")
+    table.add_column("command")
+    for name in shipped_sets():
+        info = manifest(name)
+        table.add_row(
+            f"{GENERATED_PREFIX}{name}",
+            str(len(set_members(name))),
+            ", ".join(info["mechanics"]),
+            info["size"],
+            info["command"],
+        )
+    return table
 
 
 @levels_app.command("show")

@@ -25,6 +25,7 @@ The public entry points are in :mod:`.oracle`. What the search does:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import deque
 from collections.abc import Callable
@@ -39,6 +40,8 @@ _INF = 1 << 30
 DEFAULT_MAX_CONFIGS = 20_000
 #: Width of the fallback beam search (configurations kept per depth).
 DEFAULT_BEAM = 3000
+#: Bounds :meth:`Search.solve` searches in turn before it bisects for the first deciding one.
+LINEAR_BOUNDS = 8
 
 
 class _Budget(Exception):
@@ -184,6 +187,14 @@ class _Bound:
         return self.le[min(slack, len(self.le) - 1)]
 
 
+def _same_layout(a: World, b: World) -> bool:
+    """Whether two worlds differ at most in their inert interactions (the relaxation ignores
+    them: it stays admissible when an interaction is switched off)."""
+    return all(
+        getattr(a, f.name) == getattr(b, f.name) for f in dataclasses.fields(a) if f.name != "inert"
+    )
+
+
 def _bits(mask: int, limit: int) -> list[int]:
     """Up to ``limit`` set bit indices of ``mask``, lowest first."""
     out: list[int] = []
@@ -197,15 +208,26 @@ def _bits(mask: int, limit: int) -> list[int]:
 class Search:
     """One world's oracle: masks built once, one bounded breadth-first search per bound."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, *, tables_from: Search | None = None) -> None:
+        """``tables_from``: a search of the same layout (its world differs at most in ``inert``)
+        whose masks and relaxed tables this one reuses (they depend on the layout only)."""
         self.world = world
-        self.m = _masks(world)
         # configurations are interned: one hash per new tuple, then small integer ids
         self._ids: dict[tuple[int, ...], int] = {}
         self._cfgs: list[tuple[int, ...]] = []
         self._walk: list[int] = []  # per id: poses the agent may walk onto
         self._facing: list[int] = []  # per id: poses facing an object
         self._bnd: list[_Bound] = []  # per id: the admissible bound
+        if tables_from is not None:
+            if not _same_layout(tables_from.world, world):
+                raise ValueError("tables_from: a search of another layout")
+            self.m, self._bounds, self._tables = (
+                tables_from.m,
+                tables_from._bounds,
+                tables_from._tables,
+            )
+            return
+        self.m = _masks(world)
         self._bounds: dict[tuple[int, int, int, int], _Bound] = {}
         self._tables: dict[tuple[int, int], dict[tuple[int, int], list[int]]] = {}
 
@@ -359,6 +381,59 @@ class Search:
             fronts = nxt
         return None, dropped, len(seen)
 
+    def _first_decided(
+        self, state: State, bounds: list[int], max_configs: int
+    ) -> tuple[int, tuple[list[int] | None, bool, int] | None]:
+        """The first bound of ``bounds`` (increasing) at which the exact search decides: finds a
+        plan, searches every reachable state, or exceeds ``max_configs`` (then the outcome is
+        None); past the last bound, the last bound and its undecided outcome.
+
+        The same answer as searching each bound in turn, faster when many bounds decide nothing
+        (a level unsolvable within its step limit): whether a bound decides is monotone in the
+        bound (a larger bound prunes a subset: every state is reached no later, every layer holds
+        more configurations), so after :data:`LINEAR_BOUNDS` bounds in turn it gallops (1, 2, 4, ...
+        bounds ahead) and bisects the last gap. A search that covers every reachable state settles
+        it at once (no plan at any bound; the bound reported is that search's, which may lie past
+        the first bound at which the bounds in turn would have stopped)."""
+
+        def search(bound: int) -> tuple[list[int] | None, bool, int] | None:
+            try:
+                return self.bounded(state, bound, max_configs=max_configs)
+            except _Budget:
+                return None
+
+        def decided(got: tuple[list[int] | None, bool, int] | None) -> bool:
+            return got is None or got[0] is not None or not got[1]
+
+        def exhausted(got: tuple[list[int] | None, bool, int] | None) -> bool:
+            return got is not None and got[0] is None and not got[1]
+
+        for bound in bounds[:LINEAR_BOUNDS]:
+            got = search(bound)
+            if decided(got) or bound == bounds[-1]:
+                return bound, got
+        lo, step, last = LINEAR_BOUNDS, 1, len(bounds) - 1
+        while True:  # galloping: every bound before bounds[lo] decides nothing
+            hi = min(lo + step - 1, last)
+            got = search(bounds[hi])
+            if exhausted(got):  # unsolvable: every bound from here on searches the same states
+                return bounds[hi], got
+            if decided(got):
+                break
+            if hi == last:
+                return bounds[hi], got
+            lo, step = hi + 1, step * 2
+        while lo < hi:  # bisection: bounds[hi] decides, none before bounds[lo] does
+            mid = (lo + hi) // 2
+            at = search(bounds[mid])
+            if exhausted(at):
+                return bounds[mid], at
+            if decided(at):
+                hi, got = mid, at
+            else:
+                lo = mid + 1
+        return bounds[hi], got
+
     def _advance(self, ident: int) -> int:
         """How far a configuration has come (larger is further): key doors used up, buttons
         pressed, key crates made (at most three count), a key carried."""
@@ -442,12 +517,10 @@ class Search:
             )
         if bound > limit:
             return done(None, reason=f"every path needs more than {limit} steps", lower_bound=bound)
-        configs = 0
-        while True:
-            try:
-                actions, dropped, configs = self.bounded(state, bound, max_configs=max_configs)
-            except _Budget:
-                break
+        bounds = [*range(h0, limit, grow), limit]
+        bound, outcome = self._first_decided(state, bounds, max_configs)
+        if outcome is not None:
+            actions, dropped, configs = outcome
             if actions is not None:
                 return done(actions, configurations=configs, bound=bound, lower_bound=len(actions))
             if not dropped:
@@ -457,15 +530,13 @@ class Search:
                     bound=bound,
                     reason="no action sequence reaches the goal (every reachable state searched)",
                 )
-            if bound >= limit:
-                return done(
-                    None,
-                    configurations=configs,
-                    bound=bound,
-                    lower_bound=bound + 1,
-                    reason=f"no plan within the step limit of {limit}",
-                )
-            bound = min(limit, bound + grow)
+            return done(
+                None,
+                configurations=configs,
+                bound=bound,
+                lower_bound=bound + 1,
+                reason=f"no plan within the step limit of {limit}",
+            )
         lower = bound - grow + 1 if bound - grow >= h0 else h0
         actions, configs, order = None, 0, ""
         for name in BEAM_ORDERS:  # each order within the best plan so far (minus one step)
