@@ -64,11 +64,11 @@ def generated_sets_table() -> Any:
     table = Table(
         title="Shipped generated test sets (one level: generated:<set>/<index>)", show_lines=True
     )
-    table.add_column("set", style="bold", no_wrap=True)
+    table.add_column("set", style="bold", overflow="fold")
     table.add_column("levels", justify="right")
     table.add_column("mechanics")
     table.add_column("size")
-    table.add_column("command")
+    table.add_column("command (reproduces the files)", overflow="fold")
     for name in shipped_sets():
         info = manifest(name)
         table.add_row(

@@ -509,7 +509,12 @@ def try_picture(what: str, draw: Any) -> Path | None:
 def run(
     ctx: typer.Context,
     agent: str = typer.Option("single-shot", "--agent", "-a", help="Agent name (see AGENTS)."),
-    level: str = typer.Option("lvl_1", "--level", "-l", help="Built-in level name or .level file."),
+    level: str = typer.Option(
+        "lvl_1",
+        "--level",
+        "-l",
+        help="Built-in level, .level file, generated:SET/INDEX or generated:MECHANICS@WxH/SEED.",
+    ),
     seed: int | None = typer.Option(
         None, min=0, max=2**31 - 1, help="Reset seed (also the model's seed)."
     ),

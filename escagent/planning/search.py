@@ -218,18 +218,14 @@ class Search:
         self._walk: list[int] = []  # per id: poses the agent may walk onto
         self._facing: list[int] = []  # per id: poses facing an object
         self._bnd: list[_Bound] = []  # per id: the admissible bound
-        if tables_from is not None:
-            if not _same_layout(tables_from.world, world):
-                raise ValueError("tables_from: a search of another layout")
-            self.m, self._bounds, self._tables = (
-                tables_from.m,
-                tables_from._bounds,
-                tables_from._tables,
-            )
-            return
-        self.m = _masks(world)
         self._bounds: dict[tuple[int, int, int, int], _Bound] = {}
         self._tables: dict[tuple[int, int], dict[tuple[int, int], list[int]]] = {}
+        if tables_from is None:
+            self.m = _masks(world)
+            return
+        if not _same_layout(tables_from.world, world):
+            raise ValueError("tables_from: a search of another layout")
+        self.m, self._bounds, self._tables = tables_from.m, tables_from._bounds, tables_from._tables
 
     def bound_of(self, cfg: tuple[int, ...]) -> _Bound:
         """The admissible bound of a configuration (see :mod:`.relaxed`), shared by every
