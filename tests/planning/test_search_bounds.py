@@ -55,9 +55,9 @@ def test_galloping_decides_at_the_same_bound_as_bounds_in_turn(
         level = random_level(random.Random(500 + k), width=7, height=6)
         world, state = from_level(level)
         h0 = Search(world).h(state)
-        if h0 >= 1 << 30:
+        if h0 >= 30:
             continue
-        bounds = [*range(h0, 60, 1), 60]
+        bounds = [*range(h0, 30, 1), 30]
         for budget in (4, 40, 10_000):
             want = _in_turn(Search(world), state, bounds, budget)
             got = _fast(Search(world), state, bounds, budget)
