@@ -35,6 +35,10 @@ step limit (every reachable state searched):
   another crate (pushes that would do so are blocked);
 * ``keycrate_duplication``: a key crate pushed into an orange crate is blocked.
 
+Each proof first floods every reachable state without depth layers
+(:func:`escagent.planning.reach.reaches_goal`, far cheaper); only when that reaches a goal or
+exceeds the budget does the exact bounded search decide, so the answer is the exact search's.
+
 A level whose optimum or necessity the oracle cannot prove within the budget is dropped and
 counted (:class:`GenerateReport` ``rejected``), never written.
 

@@ -13,8 +13,10 @@ The public entry points are in :mod:`.oracle`. What the search does:
    left (walls are walls, crates are walked through, key doors need "a key at hand", button doors
    "a pressed button"). A state reached at depth ``t`` is dropped when ``t + bound > B``; no path
    of length <= ``B`` passes through it, so a search with ``B >= C*`` still finds the shortest
-   plan ``C*``. ``B`` grows from the start's bound until a plan turns up; when a search drops
-   nothing and finds nothing, the level is unsolvable. No dead-crate or relevance pruning.
+   plan ``C*``. ``B`` grows from the start's bound until a plan turns up (four steps at a time;
+   after eight bounds that decided nothing it gallops and bisects to the first bound that decides,
+   the same bound); when a search drops nothing and finds nothing, the level is unsolvable. No
+   dead-crate or relevance pruning.
 3. **An honest fallback.** If one bounded search touches more than ``max_configs`` object
    configurations, beam searches (only ``beam`` configurations kept per depth, once in each order
    of :data:`BEAM_ORDERS`, the shortest plan kept) give a plan flagged ``optimal=False`` together
