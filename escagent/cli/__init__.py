@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "curriculum",
     "view",
     "train",
+    "train_fit",
 )
 
 app = typer.Typer(

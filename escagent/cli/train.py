@@ -1,6 +1,7 @@
 """``escagent train``: training the embedded planner on verified expert experience.
 
-``train data`` writes expert decisions on generated training levels (:mod:`escagent.train.data`).
+``train data`` writes expert decisions on generated training levels (:mod:`escagent.train.data`);
+``train fit`` (:mod:`escagent.cli.train_fit`) fine-tunes the packaged Gemma 3 270M on them.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ from pathlib import Path
 import typer
 
 train_app = typer.Typer(
-    help="Train the embedded planner: expert data on generated training levels (train data).",
+    help="Train the embedded planner: expert data on generated training levels (train data), "
+    "LoRA fine-tuning of the packaged Gemma 3 270M on it (train fit, extra 'train').",
     no_args_is_help=True,
 )
 

@@ -83,6 +83,7 @@ def training_levels(
     mixes: Sequence[str], sizes: Sequence[str], per_mix: int, seed: int
 ) -> list[Level]:
     """``per_mix`` generated ``train``-split levels of each mechanic set, sizes in turn."""
+    from escagent.levels import parse_level
     from escagent.levels.generate import Spec, generate, parse_mechanics, parse_size
 
     levels: list[Level] = []
@@ -91,9 +92,10 @@ def training_levels(
         for k in range(per_mix):
             width, height = parse_size(sizes[(m + k) % len(sizes)])
             spec = Spec(mechanics, width, height, split="train")
-            prefix = f"train-{'+'.join(x.value for x in mechanics)}-{width}x{height}-s{seed}-"
-            report = generate(spec, 1, seed * 1000 + k, name_prefix=prefix)
-            levels.extend(report.levels)
+            name = f"train-{'+'.join(x.value for x in mechanics)}-{width}x{height}-s{seed}-{k:03d}"
+            for level in generate(spec, 1, seed * 1000 + k).levels:
+                renamed = level.model_copy(update={"name": name})
+                levels.append(parse_level(renamed.to_text(), source=name))
     return levels
 
 

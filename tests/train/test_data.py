@@ -35,16 +35,17 @@ from escagent.train.data import (
 )
 from escagent.train.teacher import reply_text
 
-MIXES = ("false_wall", "keycrate_creation,keycrate_duplication")
+MIXES = ("false_wall", "keycrate_creation,keycrate_duplication")  # two levels each
 
 
 @pytest.fixture(scope="module")
 def small() -> tuple:
-    return collect(mixes=MIXES, sizes=("8x8",), per_mix=1, seed=5, histories=(1, 2))
+    return collect(mixes=MIXES, sizes=("8x8",), per_mix=2, seed=5, histories=(1, 2))
 
 
 def test_examples_come_from_training_layouts_only(small) -> None:
     manifest, examples = small
+    assert len({level.name for level in manifest.levels}) == len(manifest.levels)
     assert examples and manifest.kept_episodes > 0
     forbidden = thesis_signatures() | set(held_out_signatures())
     recorded = {}

@@ -1,0 +1,119 @@
+"""``escagent train fit`` end to end at toy size on the real packaged model: real expert data, one
+optimiser step, the adapter saved, a resumed run, the adapter reloaded with peft, one decision.
+The held-out level is never trained on; the reply tokens alone carry the loss."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from escagent.backends.base import ChatMessage
+from escagent.train.data import collect
+from escagent.train.decide import choose
+from escagent.train.fit import FitConfig, FitError, encode, fit
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def toy_examples() -> list[Any]:
+    """The shortest expert decision of each of two generated training levels."""
+    _, examples = collect(
+        mixes=("false_wall",), sizes=("8x8",), per_mix=2, seed=5, conditions=("gold",),
+        histories=(1,),
+    )  # fmt: skip
+    shortest: dict[str, Any] = {}
+    for example in sorted(examples, key=lambda e: len(e.messages[-1]["content"])):
+        shortest.setdefault(example.level, example)
+    assert len(shortest) == 2
+    return list(shortest.values())
+
+
+CONFIG = FitConfig(
+    steps=1, batch=1, top_layers=1, eval_examples=1, checkpoint_every=1, heldout=0.5,
+    max_tokens=4000, threads=1,
+)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def toy_run(toy_examples, gemma_base, tmp_path_factory) -> tuple[Path, Any]:
+    model, tokenizer = gemma_base
+    out = tmp_path_factory.mktemp("fit")
+    return out, fit(toy_examples, out, CONFIG, model=model, tokenizer=tokenizer)
+
+
+def test_one_step_writes_a_peft_adapter_and_metrics(toy_run) -> None:
+    out, metrics = toy_run
+    config = json.loads((out / "adapter" / "adapter_config.json").read_text())
+    assert config["r"] == 8 and config["layers_to_transform"] == [17]
+    assert set(config["target_modules"]) == {
+        "q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj"
+    }  # fmt: skip
+    assert "gguf" in config["base_model_name_or_path"]
+    assert (out / "adapter" / "adapter_model.safetensors").stat().st_size > 10_000
+    assert metrics.steps == 1 and metrics.train_examples == 1 and metrics.heldout_examples == 1
+    assert math.isfinite(metrics.heldout_loss_before) and math.isfinite(metrics.heldout_loss_after)
+    assert metrics.heldout_loss_after != metrics.heldout_loss_before  # the step changed the model
+    assert json.loads((out / "metrics.json").read_text())["steps"] == 1
+
+
+def test_only_reply_tokens_are_targets(toy_examples, gemma_base) -> None:
+    _, tokenizer = gemma_base
+    item = encode(toy_examples[0], tokenizer)
+    assert item.prompt[0] == tokenizer.bos_token_id
+    assert tokenizer.decode(item.reply).startswith('{"choice": ')
+    assert tokenizer.decode(item.reply[-1:]) == "<end_of_turn>"
+    assert tokenizer.decode(item.reply[item.choice_at : item.choice_at + 1]) == str(item.choice)[0]
+
+
+def test_a_run_resumes_from_its_checkpoint(toy_run, toy_examples, gemma_base) -> None:
+    out, first = toy_run
+    model, tokenizer = gemma_base
+    other = CONFIG.model_copy(update={"lr": 1e-3})
+    with pytest.raises(FitError, match="other data or settings"):
+        fit(toy_examples, out, other, model=model, tokenizer=tokenizer)
+    seen: list[int] = []
+    resumed = fit(
+        toy_examples, out, CONFIG.model_copy(update={"steps": 2}), model=model,
+        tokenizer=tokenizer, progress=lambda step, total, loss: seen.append(step),
+    )  # fmt: skip
+    assert seen == [2] and resumed.steps == 2  # step 1 came from the checkpoint
+    assert resumed.log[0] == first.log[0] and len(resumed.log) == 2
+    assert resumed.heldout_loss_before == first.heldout_loss_before
+
+
+def test_the_reloaded_adapter_makes_a_valid_choice(toy_run, toy_examples, gemma_base) -> None:
+    from peft import PeftModel
+    from safetensors.torch import load_file
+
+    out, _ = toy_run
+    model, tokenizer = gemma_base
+    tuned = PeftModel.from_pretrained(model, str(out / "adapter"))
+    try:
+        saved = load_file(str(out / "adapter" / "adapter_model.safetensors"))
+        loaded = {k: v for k, v in tuned.state_dict().items() if "lora_" in k}
+        assert len(loaded) == len(saved) == 14  # A and B of 7 projections in one layer
+        example = toy_examples[0]
+        messages = [ChatMessage.model_validate(m) for m in example.messages]
+        number = choose(tuned, tokenizer, messages, example.options)
+        assert 1 <= number <= example.options
+    finally:
+        tuned.unload()
+
+
+def test_ship_copies_the_adapter_with_a_model_card(toy_run, tmp_path: Path) -> None:
+    from escagent.train.card import ship
+
+    out, metrics = toy_run
+    folder = ship(out, tmp_path / "planner")
+    for name in ("adapter_config.json", "adapter_model.safetensors"):
+        assert (folder / name).read_bytes() == (out / "adapter" / name).read_bytes()
+    card = (folder / "README.md").read_text()
+    assert "never trained on" in card and "train-split" in card
+    assert all(level in card for level in metrics.heldout_levels)
+    with pytest.raises(FileNotFoundError, match=r"metrics\.json"):
+        ship(tmp_path / "nothing", tmp_path / "x")
