@@ -337,3 +337,27 @@ def file_digest(path: Path) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()[:16]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m escagent.backends.lora_gguf ADAPTER_DIR [OUT.gguf]``: convert a peft adapter
+    (default output: ``ADAPTER_DIR/adapter.gguf``, the name a shipped adapter's file has), its
+    shapes checked against the packaged Gemma 3 270M."""
+    import sys
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not 1 <= len(args) <= 2:
+        raise SystemExit("usage: python -m escagent.backends.lora_gguf ADAPTER_DIR [OUT.gguf]")
+    from .llamacpp import default_model_path
+
+    folder = Path(args[0])
+    out = Path(args[1]) if len(args) == 2 else folder / "adapter.gguf"
+    try:
+        written = convert_peft_to_gguf(folder, out, base_gguf=default_model_path())
+    except AdapterError as err:
+        raise SystemExit(f"error: {err}") from None
+    print(f"wrote {written} ({written.stat().st_size} bytes)")
+
+
+if __name__ == "__main__":
+    main()

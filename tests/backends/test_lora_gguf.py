@@ -179,3 +179,18 @@ def test_bad_adapter_options_say_what_exists(tmp_path: Path, base: Path) -> None
     config = json.loads((folder / "adapter_config.json").read_text(encoding="utf-8"))
     assert config["use_dora"] is True  # nothing was rewritten
     assert llamacpp.availability()[0]
+
+
+def test_command_line_conversion_writes_adapter_gguf_beside_the_weights(
+    tmp_path: Path, base: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from escagent.backends import lora_gguf
+
+    folder = make_adapter(tmp_path / "cli", base, layers=range(16, 18))
+    lora_gguf.main([str(folder)])
+    assert "wrote" in capsys.readouterr().out
+    written = {t.name for t in GGUFReader(str(folder / adapters.GGUF_FILE)).tensors}
+    assert {n.split(".")[1] for n in written} == {"16", "17"}  # a layer subset converts as it is
+    with pytest.raises(SystemExit, match="DoRA"):
+        bad = make_adapter(tmp_path / "bad", base, layers=range(1), config={"use_dora": True})
+        lora_gguf.main([str(bad)])
