@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 from escagent.env import EscGridEnv, make
 from escagent.levels import Level
-from escagent.types import EpisodeRecord, TurnObserver, TurnRecord
+from escagent.types import EpisodeRecord, MemoryResult, OracleFacts, TurnObserver, TurnRecord
 
 
 @dataclass
@@ -58,7 +58,8 @@ class Played:
     """What an agent's ``play`` returns: the parts of the record only the agent knows.
 
     ``budgets`` defaults to the environment's step limit; ``actions`` are what the environment
-    executed (0/1/2), in order.
+    executed (0/1/2), in order. The typed results (``stop_reason`` to ``oracle``) become the
+    record's fields of the same names; ``extra`` holds anything else the agent adds.
     """
 
     completed: bool
@@ -68,6 +69,12 @@ class Played:
     config: dict[str, Any] = field(default_factory=dict)
     error: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    stop_reason: str | None = None
+    discoveries: list[str] | None = None
+    retracted: list[str] | None = None
+    tests: list[str] | None = None
+    memory_result: MemoryResult | None = None
+    oracle: OracleFacts | None = None
 
 
 class Player(Protocol):
@@ -127,6 +134,12 @@ def run_episode(
         config=config,
         error=played.error,
         extra=played.extra,
+        stop_reason=played.stop_reason,
+        discoveries=played.discoveries,
+        retracted=played.retracted,
+        tests=played.tests,
+        memory_result=played.memory_result,
+        oracle=played.oracle,
     )
     return note_failed_calls(record)
 

@@ -50,7 +50,8 @@ class LoopHooks(Protocol):
         ...
 
     def finish(self, played: Played) -> None:
-        """Add agent-specific results to the finished episode (``played.extra``)."""
+        """Add agent-specific results to the finished episode (``played``'s typed fields,
+        ``played.extra`` for anything else)."""
         ...
 
 
@@ -127,7 +128,7 @@ def run_loop(
         actions=actions,
         plan=episode.turns[-1].reasoning if episode.turns else "",
         budgets=budgets.model_dump(),
-        extra={"stop_reason": stop},
+        stop_reason=stop,
     )
     hooks.finish(played)
     return played

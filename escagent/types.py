@@ -3,7 +3,8 @@
 The environment emits :class:`Event` objects from every ``step``; the reporter, the metrics and the
 discovery verifier read them, and nothing re-derives them from strings or grid diffs. Events are
 small frozen dataclasses (cheap enough for the environment's hot path) with a ``kind`` tag and a
-``to_dict`` for JSON records.
+``to_dict`` for JSON records; inside records they are :data:`RecordedEvent`, a pydantic union
+discriminated on that tag.
 """
 
 from __future__ import annotations
@@ -11,9 +12,19 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias, Union
 
-from pydantic import BaseModel, Field, PlainSerializer, PlainValidator
+from pydantic import (
+    BaseModel,
+    Discriminator,
+    Field,
+    PlainSerializer,
+    SerializerFunctionWrapHandler,
+    Tag,
+    TypeAdapter,
+    model_serializer,
+    model_validator,
+)
 
 Pos = tuple[int, int]
 
@@ -204,38 +215,43 @@ EVENT_TYPES: dict[str, type[Event]] = {
 }
 
 
+def _kind_of(value: Any) -> str | None:
+    """The discriminator of :data:`RecordedEvent`: an event's ``kind`` (a dict's ``"kind"`` key)."""
+    if isinstance(value, dict):
+        kind = value.get("kind")
+        return kind if isinstance(kind, str) else None
+    return getattr(value, "kind", None)
+
+
+def _event_out(value: Event) -> dict[str, Any]:
+    return value.to_dict()
+
+
+if TYPE_CHECKING:  # to a type checker, a recorded event is an Event
+    RecordedEvent: TypeAlias = Event
+else:
+    #: An event inside a record: a pydantic discriminated union of the :data:`EVENT_TYPES`, tagged
+    #: by ``kind``. In memory it is the typed, frozen :class:`Event` (the environment's own object
+    #: is kept, not copied); in JSON and ``model_dump`` it is exactly :meth:`Event.to_dict`, and
+    #: JSON read back validates each event against its kind's fields (lists become tuples again),
+    #: so an unknown kind or a missing field is an error that names it.
+    RecordedEvent = Annotated[
+        Union[tuple(Annotated[cls, Tag(kind)] for kind, cls in EVENT_TYPES.items())],  # noqa: UP007
+        Discriminator(
+            _kind_of,
+            custom_error_type="event_kind",
+            custom_error_message=f"not an event: expected a kind of {', '.join(EVENT_TYPES)}",
+        ),
+        PlainSerializer(_event_out, return_type=dict[str, Any]),
+    ]
+
+_EVENT: TypeAdapter[Event] = TypeAdapter(RecordedEvent)
+
+
 def event_from_dict(data: dict[str, Any]) -> Event:
-    """Rebuild an event from :meth:`Event.to_dict` output (lists become tuples again)."""
-    cls = EVENT_TYPES[data["kind"]]
-    kwargs: dict[str, Any] = {}
-    for f in dataclasses.fields(cls):
-        value = data.get(f.name)
-        if isinstance(value, list):
-            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
-        kwargs[f.name] = value
-    return cls(**kwargs)
-
-
-def _event_in(value: Any) -> Event:
-    if isinstance(value, Event):
-        return value
-    if isinstance(value, dict) and value.get("kind") in EVENT_TYPES:
-        return event_from_dict(value)
-    raise ValueError(f"not an event: {value!r} (expected an Event or Event.to_dict() output)")
-
-
-def _event_out(value: Any) -> dict[str, Any]:
-    return value.to_dict() if isinstance(value, Event) else dict(value)
-
-
-#: An event inside a record: the typed :class:`Event` in memory, tagged by its ``kind`` (the
-#: union of :data:`EVENT_TYPES`), and exactly :meth:`Event.to_dict` in JSON and ``model_dump``;
-#: a record read back from JSON holds typed events again.
-RecordedEvent = Annotated[
-    Event,
-    PlainValidator(_event_in),
-    PlainSerializer(_event_out, return_type=dict[str, Any]),
-]
+    """Rebuild an event from :meth:`Event.to_dict` output, validated as :data:`RecordedEvent`
+    (a ``pydantic.ValidationError``, a ``ValueError``, names an unknown kind or a bad field)."""
+    return _EVENT.validate_python(data)
 
 
 # --------------------------------------------------------------------------- perceived state
@@ -325,8 +341,9 @@ class TurnRecord(BaseModel):
 
 class MemoryResult(BaseModel):
     """A memory agent's world model at the end of an episode, scored against the level's gold
-    rules (:meth:`escagent.memory.Memory.result`). Its fields go into the record's ``extra``
-    under these names, which sweeps, reports and the CLI read."""
+    rules (:meth:`escagent.memory.Memory.result`): :attr:`EpisodeRecord.memory_result`. In the
+    record's JSON its fields sit in ``extra`` under these names, which sweeps, reports and the
+    viewer query."""
 
     world_model_precision: float | None  # None when nothing about the level was discovered
     world_model_recall: float
@@ -337,11 +354,15 @@ class MemoryResult(BaseModel):
     memory: str
     memory_db: str
 
+    def to_extra(self) -> dict[str, Any]:
+        """The flat keys of the record's JSON ``extra``."""
+        return self.model_dump()
+
 
 class OracleFacts(BaseModel):
-    """What the oracle's record says about its plan: proven shortest or not, the proven lower
-    bound, the search's time and size, and why it stopped. Stored in the record's ``extra`` as
-    ``oracle_<field>`` (:meth:`to_extra`)."""
+    """What the oracle's record says about its plan (:attr:`EpisodeRecord.oracle`): proven
+    shortest or not, the proven lower bound, the search's time and size, and why it stopped. In
+    the record's JSON they sit in ``extra`` as ``oracle_<field>``."""
 
     optimal: bool
     lower_bound: int | None
@@ -350,15 +371,43 @@ class OracleFacts(BaseModel):
     reason: str
 
     def to_extra(self) -> dict[str, Any]:
+        """The flat keys of the record's JSON ``extra``."""
         return {f"oracle_{name}": value for name, value in self.model_dump().items()}
+
+    @classmethod
+    def from_extra(cls, extra: dict[str, Any]) -> OracleFacts | None:
+        """Read back :meth:`to_extra`'s keys (popped from ``extra``); None when they are absent."""
+        keys = [f"oracle_{name}" for name in cls.model_fields]
+        if not set(keys) <= extra.keys():
+            return None
+        return cls.model_validate(
+            {name: extra.pop(key) for name, key in zip(cls.model_fields, keys, strict=True)}
+        )
 
 
 #: Called after every turn of an episode (live CLI display, progress bars).
 TurnObserver = Callable[[TurnRecord], None]
 
+#: The typed fields of :class:`EpisodeRecord` that its JSON writes inside ``extra``, in the order
+#: they are written there (lists of rule texts; the two result models follow them).
+_LISTED_IN_EXTRA = ("stop_reason", "discoveries", "retracted", "tests")
+
 
 class EpisodeRecord(BaseModel):
-    """The summary every agent returns; ``escagent run --json`` prints it."""
+    """The summary every agent returns; ``escagent run --json`` prints it.
+
+    Besides the common fields, an agent's own results are typed fields: ``stop_reason`` (closed
+    loops), ``discoveries``/``retracted`` (memory agents; ``tests``: the explorer's tests),
+    ``memory_result`` (memory agents) and ``oracle`` (the oracle); None where an agent has none.
+    Anything else an agent adds goes into ``extra``.
+
+    The JSON layout predates the typed fields and is kept byte for byte: they are written inside
+    ``extra`` under their flat keys (``stop_reason``, ``discoveries``, ``retracted``, ``tests``,
+    the :class:`MemoryResult` fields, ``oracle_<field>``), first and in that order, followed by the
+    untyped ``extra`` keys in their order. Sweeps query those keys with ``json_extract`` and
+    reports read them, and every record written before still loads: validation moves the keys
+    out of ``extra`` into the typed fields.
+    """
 
     level: str
     agent: str
@@ -377,34 +426,56 @@ class EpisodeRecord(BaseModel):
     interaction: dict[str, bool] = Field(default_factory=dict)
     error: str | None = None
     extra: dict[str, Any] = Field(default_factory=dict)
+    stop_reason: str | None = None  # why a closed-loop episode ended
+    discoveries: list[str] | None = None  # rules the memory verified during this episode
+    retracted: list[str] | None = None  # rules the memory retracted during this episode
+    tests: list[str] | None = None  # the explorer's tests, in the order it ran them
+    memory_result: MemoryResult | None = None
+    oracle: OracleFacts | None = None
 
-    # Typed views of what some agents add to ``extra`` (the JSON keeps its flat keys, which
-    # sweeps and reports query): read them here instead of re-spelling the keys.
-    @property
-    def stop_reason(self) -> str | None:
-        """Why a closed-loop episode ended (None for the other agents)."""
-        value = self.extra.get("stop_reason")
-        return None if value is None else str(value)
+    @model_validator(mode="before")
+    @classmethod
+    def _typed_out_of_extra(cls, data: Any) -> Any:
+        """JSON (and records written before the typed fields) hold them in ``extra``."""
+        if not isinstance(data, dict) or not isinstance(data.get("extra"), dict):
+            return data
+        extra = dict(data["extra"])
+        data = {**data, "extra": extra}
+        for name in _LISTED_IN_EXTRA:
+            if name in extra:
+                data.setdefault(name, extra.pop(name))
+        if set(MemoryResult.model_fields) <= extra.keys():
+            memory = {name: extra.pop(name) for name in MemoryResult.model_fields}
+            data.setdefault("memory_result", memory)
+        oracle = OracleFacts.from_extra(extra)
+        if oracle is not None:
+            data.setdefault("oracle", oracle)
+        return data
 
-    @property
-    def memory_result(self) -> MemoryResult | None:
-        """The memory block of a memory agent's record (discovery, explorer), else None."""
-        if not set(MemoryResult.model_fields) <= self.extra.keys():
-            return None
-        return MemoryResult.model_validate({k: self.extra[k] for k in MemoryResult.model_fields})
-
-    @property
-    def discoveries(self) -> list[str]:
-        """Rules the memory verified during this episode (memory agents; else empty)."""
-        return list(self.extra.get("discoveries", []))
-
-    @property
-    def oracle(self) -> OracleFacts | None:
-        """The oracle's facts about its plan (the oracle agent's records), else None."""
-        keys = {name: f"oracle_{name}" for name in OracleFacts.model_fields}
-        if not set(keys.values()) <= self.extra.keys():
-            return None
-        return OracleFacts.model_validate({name: self.extra[k] for name, k in keys.items()})
+    @model_serializer(mode="wrap")
+    def _typed_into_extra(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """Write the typed fields inside ``extra`` (the layout in the class docstring)."""
+        out: dict[str, Any] = handler(self)
+        if "extra" not in out:  # dumped without ``extra`` (``include=``): the fields stay apart
+            return out
+        typed: dict[str, Any] = {}
+        for name in _LISTED_IN_EXTRA:
+            value = out.pop(name, None)
+            if value is not None:
+                typed[name] = value
+        for name, prefix in (("memory_result", ""), ("oracle", "oracle_")):
+            value = out.pop(name, None)
+            if value is not None:
+                typed.update({f"{prefix}{key}": item for key, item in value.items()})
+        extra = out["extra"]
+        clash = (typed.keys() | set(_LISTED_IN_EXTRA)) & extra.keys()
+        if clash:
+            raise ValueError(
+                f"record.extra holds {', '.join(sorted(clash))}, typed fields of EpisodeRecord: "
+                "set record.stop_reason, .discoveries, .memory_result, ... instead"
+            )
+        out["extra"] = {**typed, **extra}
+        return out
 
 
 class TrainLevel(BaseModel):

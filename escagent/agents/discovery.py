@@ -97,8 +97,8 @@ class DiscoveryHooks:
         return believed_from_rules(self.memory.world_model_rules())
 
     def finish(self, played: Played) -> None:
-        played.extra.update(discoveries=self.verified, retracted=self.retracted)
-        played.extra.update(self.memory.result(self.env.level).model_dump())
+        played.discoveries, played.retracted = self.verified, self.retracted
+        played.memory_result = self.memory.result(self.env.level)
         played.extra["run_id"] = self.memory.run_id  # the memory's provenance id of this episode
 
 

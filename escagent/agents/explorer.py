@@ -95,12 +95,7 @@ class ExplorerAgent(EpisodeAgent):
         mem.start_episode(env.level, self.episode)
         run = _Run(self, env, mem, episode.add_turn)
         error = run.play()
-        extra: dict[str, Any] = {
-            "discoveries": run.discovered,
-            "retracted": run.retracted,
-            "tests": [k.text for k in run.tested],
-            **mem.result(env.level).model_dump(),
-        }
+        extra: dict[str, Any] = {}
         if self.strategy != "survey":  # the survey's records stay as they were
             extra["strategy"] = self.strategy
             extra["unsafe_tests"] = run.seeker.unsafe_seen
@@ -111,6 +106,10 @@ class ExplorerAgent(EpisodeAgent):
             config={"memory_db": str(mem.path), "memory": mem.name, "run_id": mem.run_id},
             error=error,
             extra=extra,
+            discoveries=run.discovered,
+            retracted=run.retracted,
+            tests=[k.text for k in run.tested],
+            memory_result=mem.result(env.level),
         )
 
     def _memory(self) -> Memory:

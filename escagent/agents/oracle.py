@@ -2,8 +2,9 @@
 
 It sees everything (the full state, the rules) and plans once with
 :func:`escagent.planning.oracle.solve`; its step count is the denominator of every steps/optimal
-figure. The record's ``extra`` says whether the plan is proven optimal (``oracle_optimal``), the
-proven lower bound and the search time, so a report never passes an upper bound off as the optimum.
+figure. The record's ``oracle`` (:class:`~escagent.types.OracleFacts`) says whether the plan is
+proven optimal, the proven lower bound and the search time, so a report never passes an upper
+bound off as the optimum.
 """
 
 from __future__ import annotations
@@ -68,13 +69,13 @@ class OracleAgent(EpisodeAgent):
             plan=_describe(plan),
             config={"max_configs": self.max_configs, "beam": self.beam, "prove": self.prove},
             error=error,
-            extra=OracleFacts(
+            oracle=OracleFacts(
                 optimal=plan.optimal and plan.solved,
                 lower_bound=plan.lower_bound,
                 search_seconds=round(plan.seconds, 4),
                 configurations=plan.configurations,
                 reason=plan.reason,
-            ).to_extra(),
+            ),
         )
 
 

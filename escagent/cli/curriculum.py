@@ -131,7 +131,7 @@ def curriculum(
             "yes" if r.completed else "no",
             str(r.steps),
             str(r.llm_calls),
-            ", ".join(r.discoveries) or "-",
+            ", ".join(r.discoveries or []) or "-",
             "n/a" if precision is None else f"{precision:.2f}",
             f"{result.world_model_recall if result else 0.0:.2f}",
             *(

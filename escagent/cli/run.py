@@ -25,6 +25,9 @@ from typer.core import TyperCommand
 
 from escagent.textsafety import markup_safe, printable
 
+if typing.TYPE_CHECKING:
+    from escagent.types import EpisodeRecord
+
 #: Common options -> the factory parameter they fill (when the agent has it).
 COMMON_PARAMETERS: dict[str, str] = {
     "--backend": "backend",
@@ -33,8 +36,20 @@ COMMON_PARAMETERS: dict[str, str] = {
     "--max-steps": "max_steps",
 }
 _NAME = re.compile(r"^--([a-z][a-z0-9-]*)$")
+
+
 #: What memory agents add to the JSON summary.
-MEMORY_FIELDS = ("discoveries", "world_model_precision", "world_model_recall")
+def memory_fields(record: EpisodeRecord) -> dict[str, Any]:
+    """What a memory agent's record shows of its memory (``--json`` keys and table rows):
+    the rules verified in the episode and the world model's precision and recall; empty for the
+    other agents."""
+    out: dict[str, Any] = {}
+    if record.discoveries is not None:
+        out["discoveries"] = record.discoveries
+    if record.memory_result is not None:
+        out["world_model_precision"] = record.memory_result.world_model_precision
+        out["world_model_recall"] = record.memory_result.world_model_recall
+    return out
 
 
 class OptionError(ValueError):
@@ -298,9 +313,7 @@ def summary(record: Any, png: Path | None) -> dict[str, Any]:
             },
             "stop_reason": record.stop_reason,
         }
-    for key in MEMORY_FIELDS:
-        if key in record.extra:
-            data[key] = record.extra[key]
+    data.update(memory_fields(record))
     return data
 
 
@@ -410,11 +423,9 @@ def print_summary_table(record: Any) -> None:
         ("rejected items", str(sum(len(t.invalid) for t in record.turns))),
         ("seconds", f"{record.seconds:.1f}"),
     ]
-    for key in MEMORY_FIELDS:
-        if key in record.extra:
-            value = record.extra[key]
-            text = ", ".join(value) or "none" if isinstance(value, list) else _fmt(value)
-            rows.append((key.replace("_", " "), text))
+    for key, value in memory_fields(record).items():
+        text = ", ".join(value) or "none" if isinstance(value, list) else _fmt(value)
+        rows.append((key.replace("_", " "), text))
     for what, value in rows:
         table.add_row(what, value)
     Console().print(table)

@@ -113,7 +113,7 @@ def test_discovery_verifies_what_a_test_option_showed(tmp_path: Path) -> None:
     record, _ = run(
         "lvl_1", script, agent="discovery", memory_db=str(tmp_path / "m.db"), llm_calls=3
     )
-    assert "passable(brown)" in record.extra["discoveries"]
+    assert "passable(brown)" in record.discoveries
     assert record.completed
 
 

@@ -37,10 +37,10 @@ def test_walking_through_brown_verifies_passable_brown(tmp_path: Path) -> None:
         [reply(skill("probe", x=3, y=8)), reply(skill("step", direction="left", n=1))]
     )
     record = agent(backend, tmp_path / "m.db", llm_calls=2).run("lvl_1", seed=0)
-    assert "passable(brown)" in record.extra["discoveries"]
+    assert "passable(brown)" in record.discoveries
     assert "brown" in backend.calls[1].messages[-1].content.split("[State]")[0]
-    assert record.extra["world_model_recall"] == 0.5  # goal(green) is not verified yet
-    assert record.extra["world_model_precision"] == 1.0
+    assert record.memory_result.world_model_recall == 0.5  # goal(green) is not verified yet
+    assert record.memory_result.world_model_precision == 1.0
 
 
 def test_memory_carries_from_lvl_3_to_lvl_9(tmp_path: Path) -> None:
@@ -53,7 +53,7 @@ def test_memory_carries_from_lvl_3_to_lvl_9(tmp_path: Path) -> None:
     )
     first = agent(lvl3, db).run("lvl_3", seed=0)
     assert first.completed
-    found = set(first.extra["discoveries"])
+    found = set(first.discoveries)
     assert {"pushable(orange)", "goal(green)"} <= found
     assert any(rule.startswith("push(orange onto pink)") for rule in found)
 
@@ -65,7 +65,7 @@ def test_memory_carries_from_lvl_3_to_lvl_9(tmp_path: Path) -> None:
     assert world_model == memory.world_model_text() != ""
     for rule in memory.verified():
         assert rule.sentence in world_model
-    assert second.extra["discoveries"] == []  # nothing new verified by turning in place
+    assert second.discoveries == []  # nothing new verified by turning in place
 
 
 def test_an_insisted_false_hypothesis_is_refuted_not_believed(tmp_path: Path) -> None:
@@ -77,8 +77,8 @@ def test_an_insisted_false_hypothesis_is_refuted_not_believed(tmp_path: Path) ->
     record = agent(backend, tmp_path / "m.db", llm_calls=4).run(WALL_LEVEL, seed=0)
     memory = Memory.open(tmp_path / "m.db", "m")
     assert memory.status("passable(grey)") == "refuted"
-    assert "passable(grey)" not in record.extra["discoveries"]
-    assert "blocks(grey)" in record.extra["discoveries"]
+    assert "passable(grey)" not in record.discoveries
+    assert "blocks(grey)" in record.discoveries
     assert [r.text for r in memory.verified()] == ["blocks(grey)"]
     assert memory.world_model_text().startswith("Grey cells stop the agent")
 
@@ -107,4 +107,4 @@ def test_discovery_works_with_every_action_interface(tmp_path: Path) -> None:
         record = agent(backend, tmp_path / f"{actions}.db", actions=actions, chunk=14).run(
             "lvl_1", seed=0
         )
-        assert record.completed and record.extra["discoveries"] == ["goal(green)"], actions
+        assert record.completed and record.discoveries == ["goal(green)"], actions

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -113,8 +114,11 @@ def test_records_keep_typed_events_and_typed_views_through_json(tmp_path: Path) 
     explorer = make_agent("explorer", memory_db=str(tmp_path / "m.db")).run("lvl_1", seed=0)
     memory = explorer.memory_result
     assert isinstance(memory, MemoryResult) and memory.world_model_recall == 1.0
-    assert memory.world_model_precision == explorer.extra["world_model_precision"]
-    assert explorer.discoveries == explorer.extra["discoveries"] != []
+    assert explorer.discoveries and explorer.tests is not None
+    assert "discoveries" not in explorer.extra  # typed fields, not extra keys, in memory
+    extra = json.loads(explorer.model_dump_json())["extra"]  # ... and flat keys in the JSON
+    assert extra["world_model_precision"] == memory.world_model_precision
+    assert extra["discoveries"] == explorer.discoveries
     looped = make_agent(
         "feedback", backend=ScriptedBackend([_walk(1)], when_exhausted="repeat"), llm_calls=1
     ).run("lvl_1", seed=0)

@@ -40,9 +40,9 @@ def test_solves_without_any_llm_from_an_empty_memory(level: str) -> None:
     assert record.completed, record.error
     assert record.llm_calls == 0 and record.error is None
     assert _replay_completes(record)
-    assert record.extra["world_model_precision"] == 1.0
-    assert record.extra["world_model_recall"] == 1.0
-    assert set(record.extra["discoveries"]) >= {r.text for r in gold_rules(level)}
+    assert record.memory_result.world_model_precision == 1.0
+    assert record.memory_result.world_model_recall == 1.0
+    assert set(record.discoveries) >= {r.text for r in gold_rules(level)}
     assert record.steps < 200
 
 
@@ -70,8 +70,9 @@ def test_curriculum_discovers_every_gold_rule_then_solves(tmp_path: Path) -> Non
         record = ExplorerAgent(memory_db=db, memory="curriculum", episode=i).run(level, seed=0)
         assert record.completed, (level, record.error, record.plan)
         assert _replay_completes(record)
-        assert record.extra["world_model_recall"] == 1.0, (level, record.extra["gold_missing"])
-        assert record.extra["world_model_precision"] == 1.0, level
+        result = record.memory_result
+        assert result.world_model_recall == 1.0, (level, result.gold_missing)
+        assert result.world_model_precision == 1.0, level
         mem = Memory.open(db, "curriculum")
         score = mem.score(level)
         assert score.recall == 1.0 and score.precision == 1.0 and score.wrong == []
@@ -86,12 +87,12 @@ def test_a_second_episode_starts_from_the_memory(tmp_path: Path) -> None:
     first = ExplorerAgent(memory_db=db, memory="m").run("lvl_3", seed=0)
     second = ExplorerAgent(memory_db=db, memory="m", episode=1).run("lvl_3", seed=0)
     assert first.completed and second.completed
-    assert len(second.extra["tests"]) < len(first.extra["tests"])
+    assert len(second.tests) < len(first.tests)
     gold = {r.text for r in gold_rules("lvl_3")}
-    assert gold <= set(first.extra["discoveries"])
-    assert not gold & set(second.extra["discoveries"])  # nothing of the gold is learned twice
-    assert second.extra["world_model_recall"] == 1.0
-    assert "blue cells disappear" in second.extra["world_model"]
+    assert gold <= set(first.discoveries)
+    assert not gold & set(second.discoveries)  # nothing of the gold is learned twice
+    assert second.memory_result.world_model_recall == 1.0
+    assert "blue cells disappear" in second.memory_result.world_model
 
 
 def test_start_from_a_version(tmp_path: Path) -> None:
@@ -99,8 +100,8 @@ def test_start_from_a_version(tmp_path: Path) -> None:
     ExplorerAgent(memory_db=db, memory="base").run("lvl_1", seed=0)
     record = ExplorerAgent(memory_db=db, memory="copy", start_from="base@1").run("lvl_1", seed=0)
     assert record.completed
-    assert record.extra["tests"] == []  # version 1 holds passable(brown): only the goal is new
-    assert record.extra["discoveries"] == ["goal(green)"]
+    assert record.tests == []  # version 1 holds passable(brown): only the goal is new
+    assert record.discoveries == ["goal(green)"]
     with pytest.raises(ValueError, match="is not in"):
         ExplorerAgent(memory_db=db, memory="other", start_from="nope").run("lvl_1")
 

@@ -85,8 +85,8 @@ def test_seek_solves_layouts_the_fixed_order_spoils(level: Level, first: str) ->
     record = ExplorerAgent(strategy="seek").run(level, seed=0)
     assert record.completed, (record.error, record.plan)
     assert _replay_completes(record, level)
-    assert record.extra["tests"][0] == first
-    assert record.extra["world_model_precision"] == 1.0
+    assert record.tests[0] == first
+    assert record.memory_result.world_model_precision == 1.0
     assert record.extra["strategy"] == "seek"
 
 
@@ -94,20 +94,20 @@ def test_the_fixed_order_loses_the_crate_in_the_gap() -> None:
     """The case the seeker exists for: the survey pushes the crate into the brown gap."""
     record = ExplorerAgent().run(CRATE_GAP, seed=0)
     assert not record.completed
-    assert "push orange brown floor" in record.extra["tests"]
+    assert "push orange brown floor" in record.tests
 
 
 def test_seek_plans_to_the_goal_under_a_hypothesis_and_skips_what_no_plan_needs() -> None:
     record = ExplorerAgent(strategy="seek").run("lvl_3", seed=0)
     assert record.completed
     assert record.plan.startswith("goal under tests")  # tried at once; events verified it
-    assert len(record.extra["tests"]) < len(ExplorerAgent().run("lvl_3", seed=0).extra["tests"])
+    assert len(record.tests) < len(ExplorerAgent().run("lvl_3", seed=0).tests)
 
 
 def test_seek_solves_lvl_12_from_an_empty_memory() -> None:
     record = ExplorerAgent(strategy="seek").run("lvl_12", seed=0)
     assert record.completed, record.error
-    assert record.extra["world_model_precision"] == 1.0
+    assert record.memory_result.world_model_precision == 1.0
 
 
 @pytest.mark.xfail(strict=True, reason="known failure: the seeker loses a crate on the way")

@@ -83,10 +83,10 @@ def test_recovers_from_unparseable_and_empty_replies() -> None:
 def test_budgets_end_the_episode() -> None:
     record, _ = run(WALL_LEVEL, ["no"] * 5, llm_calls=3)
     assert not record.completed and record.llm_calls == 3
-    assert record.extra["stop_reason"] == "budget exhausted: llm_calls"
+    assert record.stop_reason == "budget exhausted: llm_calls"
     record, _ = run(WALL_LEVEL, [reply(0, 1)] * 5, actions="lrf", env_steps=6)
     assert not record.completed and record.steps == 6
-    assert record.extra["stop_reason"] == "budget exhausted: env_steps"
+    assert record.stop_reason == "budget exhausted: env_steps"
 
 
 def test_lvl_1_with_each_interface() -> None:

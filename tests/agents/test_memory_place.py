@@ -43,7 +43,7 @@ def test_without_memory_db_nothing_touches_the_global_file(global_db: Path, agen
     instance = make_agent(agent, **options)
     record = instance.run("lvl_1", seed=0)
     assert not global_db.exists()
-    assert record.extra["memory_db"] == ":memory:"
+    assert record.memory_result.memory_db == ":memory:"
 
 
 def test_the_explorer_carries_its_private_memory_across_a_curriculum(global_db: Path) -> None:
@@ -51,9 +51,9 @@ def test_the_explorer_carries_its_private_memory_across_a_curriculum(global_db: 
     explorer = make_agent("explorer")
     first = explorer.run("lvl_3", seed=0)
     second = explorer.run("lvl_3", seed=0)
-    assert first.extra["discoveries"]
-    learned = set(first.extra["world_model_rules"])
-    assert learned <= set(second.extra["world_model_rules"])
+    assert first.discoveries
+    learned = set(first.memory_result.world_model_rules)
+    assert learned <= set(second.memory_result.world_model_rules)
     assert second.steps < first.steps  # it did not test again what it already knew
     assert not global_db.exists()
 

@@ -12,15 +12,15 @@ def test_oracle_is_registered_and_solves_lvl_1_in_14_steps() -> None:
     record = make_agent("oracle").run("lvl_1")
     assert record.completed and record.steps == 14 and record.actions == [2] * 14
     assert record.agent == "oracle" and record.error is None
-    assert record.extra["oracle_optimal"] is True
+    assert record.oracle.optimal is True
     assert record.plan == "oracle plan of 14 steps (proven shortest)"
     assert record.turns[0].actions == record.actions
 
 
 def test_oracle_says_when_its_plan_is_not_proven_shortest() -> None:
     record = make_agent("oracle", max_configs=50, beam=80).run("lvl_12")
-    assert record.completed and record.steps == 47 and record.extra["oracle_optimal"] is False
-    bound = record.extra["oracle_lower_bound"]
+    assert record.completed and record.steps == 47 and record.oracle.optimal is False
+    bound = record.oracle.lower_bound
     assert 0 < bound <= 40
     assert (
         record.plan

@@ -37,10 +37,10 @@ def test_discovery_episode_on_the_embedded_model_then_memory_show(tmp_path: Path
         "lvl_1", seed=0
     )
     assert record.llm_calls >= 1
-    assert 0.0 <= record.extra["world_model_recall"] <= 1.0
+    assert 0.0 <= record.memory_result.world_model_recall <= 1.0
     result = CliRunner().invoke(
         app, ["memory", "show", "--memory-db", str(db), "--memory", "real"], catch_exceptions=False
     )
     assert result.exit_code == 0, result.output
-    for rule in record.extra["discoveries"]:
+    for rule in record.discoveries:
         assert rule in result.output

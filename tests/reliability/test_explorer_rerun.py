@@ -24,7 +24,7 @@ def _evidence(db: Path) -> int:
 def test_reruns_on_a_filled_memory_repeat_the_same_episode(tmp_path: Path) -> None:
     db = tmp_path / "m.sqlite"
     first = make_agent("explorer", memory_db=str(db), max_steps=300).run("lvl_3", seed=0)
-    assert first.completed and first.extra["discoveries"]
+    assert first.completed and first.discoveries
     # the second run may still test what the first had no reason to (58 steps, then 26)
     make_agent("explorer", memory_db=str(db), max_steps=300).run("lvl_3", seed=0)
     records, growth = [], []
@@ -33,7 +33,7 @@ def test_reruns_on_a_filled_memory_repeat_the_same_episode(tmp_path: Path) -> No
         record = make_agent("explorer", memory_db=str(db), max_steps=300).run("lvl_3", seed=0)
         growth.append(_evidence(db) - before)
         records.append(record)
-    assert all(r.completed and not r.extra["discoveries"] for r in records)
+    assert all(r.completed and not r.discoveries for r in records)
     assert {tuple(r.actions) for r in records} == {tuple(records[0].actions)}
     assert len(records[0].actions) < len(first.actions)  # it knows: no tests left
     assert len(set(growth)) == 1  # the same evidence per re-run, not more and more

@@ -9,6 +9,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from escagent.types import EpisodeRecord
+
 from ..grid import CONDITIONS
 from ..store import EpisodeStore, StoreError
 
@@ -58,6 +60,10 @@ class Episode:
     def actions(self) -> list[int]:
         data = json.loads(self.record_json) if self.record_json else {}
         return [int(a) for a in data.get("actions", [])]
+
+    def record(self) -> EpisodeRecord | None:
+        """The stored record, typed (None when the row kept none)."""
+        return EpisodeRecord.model_validate_json(self.record_json) if self.record_json else None
 
     @property
     def tokens(self) -> int:

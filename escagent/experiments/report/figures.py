@@ -166,20 +166,20 @@ def cost_figure(episodes: Sequence[Episode], path: Path) -> Path | None:
 def world_model_figure(episodes: Sequence[Episode], path: Path) -> Path | None:
     """Per memory agent (label): mean precision and recall against the gold rules beside the mean
     share of interaction steps its world model predicts (and leaves unknown), over its episodes."""
-    import json
 
     metrics: dict[str, dict[str, list[float]]] = {}
     for e in episodes:
-        extra = json.loads(e.record_json).get("extra", {}) if e.record_json else {}
-        if "world_model_recall" not in extra:
+        record = e.record()
+        if record is None or record.memory_result is None:
             continue
+        result = record.memory_result
         m = metrics.setdefault(
             e.label, {"precision": [], "recall": [], "prediction": [], "unknown": []}
         )
-        if extra.get("world_model_precision") is not None:
-            m["precision"].append(float(extra["world_model_precision"]))
-        m["recall"].append(float(extra["world_model_recall"]))
-        predicted = extra.get("world_model_prediction") or {}
+        if result.world_model_precision is not None:
+            m["precision"].append(result.world_model_precision)
+        m["recall"].append(result.world_model_recall)
+        predicted = record.extra.get("world_model_prediction") or {}
         if predicted.get("interaction_accuracy") is not None:
             m["prediction"].append(float(predicted["interaction_accuracy"]))
             m["unknown"].append(float(predicted["unknown_fraction"]))

@@ -10,7 +10,6 @@ thesis' numbers count.
 from __future__ import annotations
 
 import csv
-import json
 import statistics
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Sequence
@@ -263,14 +262,14 @@ def world_model_table(folder: Path, episodes: Sequence[Episode]) -> Path | None:
     no episode had a memory)."""
     groups: dict[tuple[str, str, str], list[tuple[float | None, float, dict[str, Any]]]] = {}
     for e in episodes:
-        extra = json.loads(e.record_json).get("extra", {}) if e.record_json else {}
-        if "world_model_recall" not in extra:
+        record = e.record()
+        if record is None or record.memory_result is None:
             continue
         groups.setdefault((e.agent, e.label, e.level), []).append(
             (
-                extra.get("world_model_precision"),
-                float(extra["world_model_recall"]),
-                extra.get("world_model_prediction") or {},
+                record.memory_result.world_model_precision,
+                record.memory_result.world_model_recall,
+                record.extra.get("world_model_prediction") or {},
             )
         )
     if not groups:
