@@ -394,7 +394,7 @@ _LISTED_IN_EXTRA = ("stop_reason", "discoveries", "retracted", "tests")
 
 
 class EpisodeRecord(BaseModel):
-    """The summary every agent returns; ``escagent run --json`` prints it.
+    """The summary every agent returns; ``escagent run --format json`` prints it.
 
     Besides the common fields, an agent's own results are typed fields: ``stop_reason`` (closed
     loops), ``discoveries``/``retracted`` (memory agents; ``tests``: the explorer's tests),

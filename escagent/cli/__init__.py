@@ -10,6 +10,8 @@ import importlib
 
 import typer
 
+from escagent.cli.grammar import HELP as GRAMMAR_HELP
+
 COMMAND_MODULES: tuple[str, ...] = (
     "levels",
     "levels_generate",
@@ -40,9 +42,10 @@ app = typer.Typer(
         "yardsticks oracle, explorer, random (and ppo with the 'rl' extra).\n\n"
         "[bold]Backends[/] (--backend NAME): llamacpp (default: the embedded Gemma 3 270M, no "
         "server), ollama, langchain (any LangChain chat model), random, scripted, and plugins.\n\n"
-        "[bold]Try[/]: escagent levels show lvl_3 | escagent run --agent discovery --level lvl_1 "
-        "--llm-calls 4 | escagent memory show | escagent run --agent single-shot --level lvl_5 "
-        "--nlwm gold | escagent sweep CONFIG, then escagent report DB."
+        "[bold]Try[/]: escagent levels show --level lvl_3 | escagent run --agent discovery "
+        "--level lvl_1 --llm-calls 4 | escagent memory show | escagent run --agent single-shot "
+        "--level lvl_5 --nlwm gold | escagent sweep CONFIG, then escagent report DB.\n\n"
+        + GRAMMAR_HELP
     ),
     no_args_is_help=True,
     add_completion=False,

@@ -14,12 +14,15 @@ from typing import Any
 
 import typer
 
-DEFAULT_CURRICULUM = "lvl_1,lvl_3,lvl_5,lvl_9,lvl_11,lvl_12"
+from escagent.cli.grammar import command_class, format_option
+
+DEFAULT_CURRICULUM = ["lvl_1", "lvl_3", "lvl_5", "lvl_9", "lvl_11", "lvl_12"]
 
 
 def register(app: typer.Typer) -> None:
     app.command(
         "curriculum",
+        cls=command_class("--levels", "--json", "--env-steps"),
         context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
     )(curriculum)
 
@@ -27,7 +30,9 @@ def register(app: typer.Typer) -> None:
 def curriculum(
     ctx: typer.Context,
     agent: str = typer.Option("discovery", "--agent", "-a", help="discovery or explorer."),
-    levels: str = typer.Option(DEFAULT_CURRICULUM, help="Comma-separated levels, in order."),
+    levels: list[str] = typer.Option(
+        DEFAULT_CURRICULUM, "--level", "-l", help="The levels in order (repeat the option)."
+    ),
     memory_db: Path | None = typer.Option(
         None,
         help="The SQLite memory file; 'global' for the user's shared memory (default: a private "
@@ -37,8 +42,13 @@ def curriculum(
     seed: int = typer.Option(0, help="Reset seed of every level."),
     backend: str | None = typer.Option(None, help="LLM backend (discovery agent only)."),
     model: str | None = typer.Option(None, help="Model for the backend."),
-    backend_opt: list[str] = typer.Option([], "--backend-opt", help="Backend KEY=VALUE."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON list of episodes."),
+    backend_opt: list[str] = typer.Option(
+        [], "--backend-opt", help="Backend setting KEY=VALUE (YAML value), repeatable."
+    ),
+    max_steps: int | None = typer.Option(
+        None, min=1, help="The most environment steps per level (as `escagent run --max-steps`)."
+    ),
+    fmt: str = format_option("table", ("table", "json"), "table or json (a list of episodes)"),
     score_levels: list[str] = typer.Option(
         [],
         "--score-levels",
@@ -83,13 +93,14 @@ def curriculum(
                     "--backend": backend,
                     "--model": model,
                     "--backend-opt": parse_backend_opts(backend_opt),
+                    "--max-steps": max_steps,
                 },
             )
         )
         options.update(memory_db=str(memory_db) if memory_db else None, memory=memory)
         instance = factory(**options)
         records = []
-        for level in [name.strip() for name in levels.split(",") if name.strip()]:
+        for level in levels:
             where = getattr(instance, "memory_location", f"memory {memory!r}")
             typer.echo(f"{agent} on {level}; {where}", err=True)
             with watching_calls(call_spinner(quiet)):
@@ -106,7 +117,7 @@ def curriculum(
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
     _add_predictions(records, held_out)
-    if as_json:
+    if fmt == "json":
         out = []
         for r in records:
             item = summary(r, None)

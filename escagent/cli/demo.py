@@ -6,19 +6,23 @@ from pathlib import Path
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 
 def register(app: typer.Typer) -> None:
-    app.command("demo")(demo)
+    app.command("demo", cls=command_class("--png"))(demo)
 
 
 def demo(
-    level: str = typer.Option("lvl_1", help="Built-in level name or .level file."),
+    level: str = typer.Option("lvl_1", "--level", "-l", help="Built-in level name or .level file."),
     actions: str = typer.Option(
         "2" * 14,
         help="Action digits: 0 turn left, 1 turn right, "
         "2 forward. The default walks lvl_1's shortest path.",
     ),
-    png: Path = typer.Option(Path("out/demo.png"), help="Where to save the final frame."),
+    png: Path = typer.Option(
+        Path("out/demo.png"), "--out", "-o", help="Where to save the final frame (PNG)."
+    ),
     seed: int = typer.Option(0, help="Reset seed."),
 ) -> None:
     """Play ACTIONS on LEVEL, print the ASCII state after every step and save a PNG."""

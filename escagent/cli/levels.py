@@ -7,6 +7,8 @@ from typing import Any
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 levels_app = typer.Typer(
     help="List the built-in levels and show any level (by name or file).", no_args_is_help=True
 )
@@ -81,9 +83,11 @@ def generated_sets_table() -> Any:
     return table
 
 
-@levels_app.command("show")
+@levels_app.command("show", cls=command_class(positional="--level"))
 def show_level(
-    name: str = typer.Argument(..., help="A built-in level name (lvl_5) or a .level file path."),
+    name: str = typer.Option(
+        ..., "--level", "-l", help="A built-in level name (lvl_5) or a .level file path."
+    ),
     png: Path | None = typer.Option(None, "--png", help="Also save a picture of the start state."),
     source: bool = typer.Option(False, "--source", help="Print the level file itself."),
     seed: int = typer.Option(0, help="Reset seed (draws the goal of *_rand levels)."),

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 if TYPE_CHECKING:
     from escagent.memory import MemoryStore, Status
 
@@ -241,9 +243,9 @@ def diff(
     _emit(f"memory {memory!r} vs gold rules of {level.name}", columns, rows, fmt, footer)
 
 
-@memory_app.command("export")
+@memory_app.command("export", cls=command_class("--output"))
 def export(
-    output: Path | None = typer.Option(None, "--output", "-o", help="File (default: stdout)."),
+    output: Path | None = typer.Option(None, "--out", "-o", help="File (default: stdout)."),
     memory: str = typer.Option("default", "--memory", "-m", help=NAME_HELP),
     memory_db: Path | None = typer.Option(None, "--memory-db", help=DB_HELP),
 ) -> None:
@@ -253,7 +255,7 @@ def export(
 
     if output is not None:
         try:
-            output_file(output, "--output")
+            output_file(output, "--out")
         except PathProblem as err:
             raise _fail(str(err)) from None
     store = _store(memory_db, read_only=True)

@@ -15,9 +15,11 @@ REFERENCES = ("empty", "thesis-gold", "true")
 
 
 def register(app: typer.Typer) -> None:
+    from escagent.cli.grammar import command_class
+
     from .memory import memory_app
 
-    memory_app.command("score")(score_memory)
+    memory_app.command("score", cls=command_class("--levels"))(score_memory)
 
 
 def reference_rules(name: str, level: str) -> list[Any]:
@@ -36,7 +38,7 @@ def reference_rules(name: str, level: str) -> list[Any]:
 def score_memory(
     levels: list[str] = typer.Option(
         ...,
-        "--levels",
+        "--level",
         "-l",
         help="Levels to trace (repeatable): a level, or a set such as generated:test-crate_button.",
     ),

@@ -6,6 +6,8 @@ import json
 
 import typer
 
+from escagent.cli.grammar import command_class, format_option
+
 prompt_app = typer.Typer(
     help="Show the exact prompts the single-shot agent sends, and list the prompt templates.",
     no_args_is_help=True,
@@ -16,14 +18,14 @@ def register(app: typer.Typer) -> None:
     app.add_typer(prompt_app, name="prompt")
 
 
-@prompt_app.command("show")
+@prompt_app.command("show", cls=command_class("--json"))
 def show(
     level: str = typer.Option("lvl_1", "--level", "-l", help="Built-in level name or .level file."),
     nlwm: str = typer.Option("none", help="none | gold (the thesis' statements for the level)."),
     prompt: str = typer.Option("base", help="base (zero-shot) | cot (one worked example)."),
     encoding: str = typer.Option("matrix", help="matrix | text (the thesis' encodings)."),
     seed: int | None = typer.Option(None, help="Reset seed (draws the goal of *_rand levels)."),
-    as_json: bool = typer.Option(False, "--json", help="Print a JSON list of {role, content}."),
+    fmt: str = format_option("text", ("text", "json"), "text or json (a list of {role, content})"),
 ) -> None:
     """Print the messages the single-shot agent would send for LEVEL: system, then user."""
     from escagent.env import make
@@ -48,7 +50,7 @@ def show(
     except (ValueError, TemplateError, OSError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
-    if as_json:
+    if fmt == "json":
         typer.echo(json.dumps(messages, ensure_ascii=False, indent=2))
         return
     for message in messages:

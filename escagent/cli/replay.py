@@ -8,12 +8,14 @@ from typing import Any
 
 import typer
 
+from escagent.cli.grammar import command_class, format_option
+
 _LABELS = {"exp1": "exp1 (without NLWM)", "exp2": "exp2 (with NLWM)"}
 _METRICS = ("Interaction", "Completeness", "Total")
 
 
 def register(app: typer.Typer) -> None:
-    app.command("replay-thesis")(replay_thesis)
+    app.command("replay-thesis", cls=command_class("--json"))(replay_thesis)
 
 
 def _rows(ours: dict[str, Any], theirs: dict[str, Any]) -> list[tuple[str, Any, Any]]:
@@ -49,8 +51,8 @@ def replay_thesis(
         "thesis' thesis_runs.json and thesis_lvl5_runs.json.",
         show_default=False,
     ),
-    as_json: bool = typer.Option(
-        False, "--json", help="Print our counts as JSON in the shape of thesis_results.json."
+    fmt: str = format_option(
+        "table", ("table", "json"), "table or json (our counts in thesis_results.json's shape)"
     ),
     check: bool = typer.Option(
         False, "--check", help="Exit with status 1 unless every count matches the thesis'."
@@ -76,7 +78,7 @@ def replay_thesis(
     anchors = strip_notes(load_anchors())
     tables = _tables(ours, anchors)
     mismatches = sum(1 for _, mine, theirs in tables for _, a, b in _rows(mine, theirs) if a != b)
-    if as_json:
+    if fmt == "json":
         typer.echo(json.dumps(ours, indent=2))
     else:
         console = Console()

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 rl_app = typer.Typer(
     help="The thesis' PPO baseline: train on lvl_1, evaluate on the thesis' levels and the lvl_5 "
     "variants (needs the optional extra 'rl').",
@@ -31,16 +33,17 @@ def _require() -> None:
         raise typer.Exit(2) from None
 
 
-@rl_app.command("train")
+@rl_app.command("train", cls=command_class("--levels"))
 def train(
     out: Path | None = typer.Option(None, "--out", "-o", help="Policy .zip (default: data dir)."),
-    level: str = typer.Option("lvl_1", help="Training level (the thesis: lvl_1)."),
-    levels: str | None = typer.Option(
-        None,
-        "--levels",
-        help="Train on a distribution instead: generated:MECHANICS@WxH (a fresh train-split "
-        "level per episode, e.g. generated:crate_button@12x12), generated:SET (a shipped set) "
-        "or comma-separated levels of one size.",
+    chosen: list[str] = typer.Option(
+        ["lvl_1"],
+        "--level",
+        "-l",
+        help="Training level (the thesis: lvl_1). A distribution instead: "
+        "generated:MECHANICS@WxH (a fresh train-split level per episode, e.g. "
+        "generated:crate_button@12x12), generated:SET (a shipped set), or the option repeated "
+        "(levels of one size).",
     ),
     timesteps: int = typer.Option(100_000, min=1000, help="Environment steps to train for."),
     seed: int = typer.Option(0, help="Training seed."),
@@ -55,6 +58,9 @@ def train(
     from escagent.levels import LevelError, load_level
     from escagent.rl.train import train_ppo
 
+    level = chosen[0]
+    one = len(chosen) == 1 and not level.startswith("generated:")
+    levels = None if one else ",".join(chosen)
     try:
         if levels is not None:
             from escagent.env.generated import make_distribution
@@ -107,14 +113,16 @@ def train(
     )
 
 
-@rl_app.command("eval")
+@rl_app.command("eval", cls=command_class("--db"))
 def evaluate(
     policy: Path | None = typer.Option(None, "--policy", help="Policy .zip (default: data dir)."),
-    db: Path = typer.Option(Path("runs/ppo-eval/episodes.sqlite"), "--db", help="Sweep database."),
+    db: Path = typer.Option(
+        Path("runs/ppo-eval/episodes.sqlite"), "--out", "-o", help="Sweep database to write."
+    ),
     episodes: int = typer.Option(100, min=1, help="Episodes per level (seeds 0..N-1)."),
     workers: int = typer.Option(1, "--workers", "-w", min=1, help="Worker processes."),
     levels: list[str] = typer.Option(
-        [], "--level", help="Levels (default: the thesis' 6 and the lvl_5 variants)."
+        [], "--level", "-l", help="Levels, repeatable (default: the thesis' 6 and lvl_5 variants)."
     ),
     deterministic: bool = typer.Option(False, help="Most likely action instead of sampling."),
 ) -> None:

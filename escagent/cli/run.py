@@ -1,8 +1,10 @@
 """``escagent run``: play one episode of a level with any registered agent.
 
 Options shared by every agent are declared here (``--agent --level --seed --backend --model
---backend-opt --max-steps --json --png --record``). Everything else on the command line is an
-option of the chosen agent, taken from its factory's keyword parameters: ``--nlwm gold`` becomes
+--backend-opt --max-steps --format --png --out --record``, spelt as :mod:`escagent.cli.grammar`
+says; the old ``--save``, ``--json`` and ``--env-steps`` still work). Everything else on the
+command line is an option of the chosen agent, taken from its factory's keyword parameters:
+``--nlwm gold`` becomes
 ``nlwm="gold"``, ``--plan-chars 80`` becomes ``plan_chars=80`` (converted to the parameter's type),
 a bare ``--flag`` / ``--no-flag`` sets a boolean. So a new agent in
 :data:`escagent.agents.base.AGENTS` gets a working ``run`` command without touching this module;
@@ -21,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from typer.core import TyperCommand
 
+from escagent.cli.grammar import command_class, format_option, parse_setting
 from escagent.textsafety import markup_safe, printable
 
 if typing.TYPE_CHECKING:
@@ -35,12 +37,37 @@ COMMON_PARAMETERS: dict[str, str] = {
     "--backend-opt": "backend_options",
     "--max-steps": "max_steps",
 }
+#: A common option that fills another parameter for the agents that take it: ``--max-steps`` is
+#: a closed-loop agent's step budget (``env_steps``, which its planner is told), the environment's
+#: step limit for every other agent.
+PREFERRED_PARAMETERS: dict[str, str] = {"--max-steps": "env_steps"}
+
+
+def common_parameters(params: Any) -> dict[str, str]:
+    """The common options an agent with factory parameters ``params`` takes -> the parameter each
+    fills (:data:`COMMON_PARAMETERS`, :data:`PREFERRED_PARAMETERS`)."""
+    out: dict[str, str] = {}
+    for flag, param in COMMON_PARAMETERS.items():
+        preferred = PREFERRED_PARAMETERS.get(flag)
+        if preferred is not None and preferred in params:
+            out[flag] = preferred
+        elif param in params:
+            out[flag] = param
+    return out
+
+
+def _own(params: Any) -> list[str]:
+    """An agent's own parameters: those no common option fills (nor shadows)."""
+    common = set(COMMON_PARAMETERS.values()) | set(common_parameters(params).values())
+    return [name for name in params if name not in common]
+
+
 _NAME = re.compile(r"^--([a-z][a-z0-9-]*)$")
 
 
 #: What memory agents add to the JSON summary.
 def memory_fields(record: EpisodeRecord) -> dict[str, Any]:
-    """What a memory agent's record shows of its memory (``--json`` keys and table rows):
+    """What a memory agent's record shows of its memory (``--format json`` keys and table rows):
     the rules verified in the episode and the world model's precision and recall; empty for the
     other agents."""
     out: dict[str, Any] = {}
@@ -56,7 +83,7 @@ class OptionError(ValueError):
     """An agent option on the command line does not fit the agent."""
 
 
-class RunCommand(TyperCommand):
+class RunCommand(command_class("--save", "--json", "--env-steps")):  # type: ignore[misc]
     """``escagent run``: its help ends with every agent's own options and their descriptions,
     built when the help is shown (so ``escagent --help`` imports no agent)."""
 
@@ -79,7 +106,6 @@ def agents_help() -> str:
 
     from escagent.agents.registry import AGENTS, UnknownAgent
 
-    common = set(COMMON_PARAMETERS.values())
     lines = [
         "[bold]Agent options[/bold] (after the common ones; --agent-options lists one agent's):"
     ]
@@ -89,10 +115,13 @@ def agents_help() -> str:
         except (OptionError, UnknownAgent, ImportError):
             continue
         lines.append(f"[bold]--agent {agent}[/bold]")
-        for name, param in params.items():
-            if name not in common:
-                text = escape(param.help.replace("``", ""))
-                lines.append(f"  --{name.replace('_', '-')}: {text}")
+        for name in _own(params):
+            text = escape(params[name].help.replace("``", ""))
+            lines.append(f"  --{name.replace('_', '-')}: {text}")
+        for flag, name in common_parameters(params).items():
+            if name != COMMON_PARAMETERS[flag]:  # a common option with this agent's meaning
+                text = escape(params[name].help.replace("``", ""))
+                lines.append(f"  {flag}: {text}")
     return "\n".join(lines)
 
 
@@ -166,8 +195,9 @@ def parse_agent_args(
     """Turn the extra command-line tokens into keyword options of ``factory``. A name that is
     neither an option of the agent nor of the command (``command_options``) is answered with the
     nearest of them ("did you mean --level?")."""
-    params = {n: (p.hint, p.default) for n, p in _params(factory).items()}
-    common = set(COMMON_PARAMETERS.values())
+    named = _params(factory)
+    params = {n: (p.hint, p.default) for n, p in named.items()}
+    own = set(_own(named))
     out: dict[str, Any] = {}
     i = 0
     while i < len(args):
@@ -182,8 +212,8 @@ def parse_agent_args(
         negated = name.startswith("no_") and name[3:] in params and _is_bool(params[name[3:]][0])
         if negated:
             name = name[3:]
-        if name not in params or name in common:
-            flags = [f"--{n.replace('_', '-')}" for n in params if n not in common]
+        if name not in own:
+            flags = [f"--{n.replace('_', '-')}" for n in params if n in own]
             guess = nearest(key, [*flags, *command_options])
             meant = f"did you mean {guess}? " if guess else ""
             raise OptionError(
@@ -211,29 +241,27 @@ def parse_agent_args(
 
 def common_options(agent: str, factory: Any, given: dict[str, Any]) -> dict[str, Any]:
     """The shared options the user gave, as the factory's keyword arguments."""
-    params = _params(factory)
+    taken = common_parameters(_params(factory))
     out: dict[str, Any] = {}
     for flag, value in given.items():
         if value is None or value == {}:
             continue
-        param = COMMON_PARAMETERS[flag]
-        if param not in params:
+        if flag not in taken:
             raise OptionError(f"agent {agent!r} does not take {flag}")
-        out[param] = value
+        out[taken[flag]] = value
     return out
 
 
 def parse_backend_opts(items: list[str]) -> dict[str, Any]:
-    """``KEY=VALUE`` pairs; values are read as JSON when they parse (numbers, booleans)."""
+    """``KEY=VALUE`` pairs, the values read as YAML (:func:`~escagent.cli.grammar.parse_setting`:
+    numbers, booleans, lists are typed, anything else is a string)."""
     out: dict[str, Any] = {}
     for item in items:
-        key, eq, value = item.partition("=")
-        if not eq or not key.strip():
-            raise OptionError(f"--backend-opt takes KEY=VALUE (e.g. n_threads=1), got {item!r}")
         try:
-            out[key.strip()] = json.loads(value)
-        except ValueError:
-            out[key.strip()] = value
+            key, value = parse_setting(item, "--backend-opt", "n_threads=1")
+        except ValueError as err:
+            raise OptionError(str(err)) from None
+        out[key] = value
     return out
 
 
@@ -253,18 +281,19 @@ def type_name(hint: Any) -> str:
 
 def describe_options(agent: str, factory: Any) -> str:
     """A plain listing of an agent's own options, for ``--agent-options``."""
-    common = set(COMMON_PARAMETERS.values())
     params = _params(factory)
     lines = [f"options of agent {agent!r} (after the common ones, e.g. --level lvl_5):"]
-    for name, param in params.items():
-        if name in common:
-            continue
+    for name in _own(params):
+        param = params[name]
         shown = "required" if param.required else f"default {param.default!r}"
         lines.append(f"  --{name.replace('_', '-')}  ({type_name(param.hint)}; {shown})")
         if param.help:
             lines.append(f"      {param.help}")
-    taken = [flag for flag, param in COMMON_PARAMETERS.items() if param in params]
+    taken = common_parameters(params)
     lines.append(f"common options it takes: {', '.join(taken) or 'none'} (and --level, --seed)")
+    for flag, name in taken.items():
+        if name != COMMON_PARAMETERS[flag]:
+            lines.append(f"  {flag} is this agent's {name}: {params[name].help}")
     return "\n".join(lines)
 
 
@@ -281,7 +310,7 @@ def start_end_png(level: str, record: Any, path: Path) -> Path:
 
 
 def summary(record: Any, png: Path | None) -> dict[str, Any]:
-    """The one JSON object ``--json`` prints."""
+    """The one JSON object ``--format json`` prints."""
     data = record.model_dump(
         mode="json",
         include={
@@ -470,7 +499,7 @@ def check_outputs(
     if record_file is not None:
         output_file(record_file, "--record")
     if save is not None:
-        output_folder(save, "--save")
+        output_folder(save, "--out")
     if cache is not None:
         output_file(cache, "--cache")
     if png is not False:
@@ -536,8 +565,14 @@ def run(
     backend_opt: list[str] = typer.Option(
         [], "--backend-opt", help="Backend setting KEY=VALUE, repeatable (e.g. n_threads=1)."
     ),
-    max_steps: int | None = typer.Option(None, min=1, help="Step budget (default: the level's)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead."),
+    max_steps: int | None = typer.Option(
+        None,
+        min=1,
+        help="The most environment steps of the episode: a closed-loop agent's step budget "
+        "(its planner is told it; default 300), else the environment's limit (default: the "
+        "level's).",
+    ),
+    fmt: str = format_option("text", ("text", "json"), "text (for people) or json (one object)"),
     png: Path | None = typer.Option(
         None,
         help="Where to save the start and final states side by side (default: "
@@ -548,7 +583,7 @@ def run(
         None, "--record", help="Also write the full episode record (every call) as JSON here."
     ),
     save: Path | None = typer.Option(
-        None, "--save", help="Save the episode in this folder: record.json and episode.gif."
+        None, "--out", "-o", help="Save the episode in this folder: record.json and episode.gif."
     ),
     cache: Path | None = typer.Option(
         None,
@@ -578,6 +613,7 @@ def run(
 
     from .live import call_spinner
 
+    as_json = fmt == "json"
     try:
         factory = agent_factory(agent)
         if agent_options:
@@ -603,7 +639,7 @@ def run(
         if not as_json:
             typer.echo(f"running {agent} on {level} ...", err=True)
         location = getattr(instance, "memory_location", None)
-        if location:  # every run says where its memory lives (stderr: --json keeps stdout clean)
+        if location:  # every run says where its memory lives (stderr: JSON keeps stdout clean)
             typer.echo(location, err=True)
         with watching_calls(call_spinner(quiet)):
             record = instance.run(level, seed=seed, observer=live)
@@ -650,5 +686,5 @@ def run(
         for message in failed:
             typer.echo(f"error: {message}", err=True)
         typer.echo("the full record follows so that it is not lost:", err=True)
-        typer.echo(record.model_dump_json(indent=2), err=as_json)  # --json keeps stdout one object
+        typer.echo(record.model_dump_json(indent=2), err=as_json)  # JSON: stdout one object
         raise typer.Exit(2)

@@ -9,27 +9,23 @@ from typing import Any
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 
 def register(app: typer.Typer) -> None:
-    app.command("sweep")(sweep)
+    app.command("sweep", cls=command_class("--db"))(sweep)
 
 
 def _parse_sets(values: list[str]) -> list[tuple[str, Any]]:
-    import yaml
+    from escagent.cli.grammar import parse_setting
 
     out = []
     for item in values:
-        dotted, sep, raw = item.partition("=")
-        if not sep or not dotted:
-            typer.echo(f"--set {item!r}: expected FIELD=VALUE, e.g. --set seeds.count=2", err=True)
-            raise typer.Exit(2)
         try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError as err:
-            problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-            typer.echo(f"--set {item!r}: the value is not YAML ({problem})", err=True)
+            out.append(parse_setting(item, "--set", "seeds.count=2"))
+        except ValueError as err:
+            typer.echo(str(err), err=True)
             raise typer.Exit(2) from None
-        out.append((dotted.strip(), value))
     return out
 
 
@@ -66,7 +62,10 @@ def sweep(
     ),
     dry_run: bool = typer.Option(False, "--dry-run", help="Print the grid and what is done."),
     db: Path | None = typer.Option(
-        None, "--db", help="Sweep database (default runs/<experiment>/episodes.sqlite)."
+        None,
+        "--out",
+        "-o",
+        help="Sweep database to write (default runs/<experiment>/episodes.sqlite).",
     ),
     sets: list[str] = typer.Option(
         [], "--set", help="Override a config field, e.g. --set seeds.count=2 (YAML value)."
@@ -133,7 +132,7 @@ def sweep(
         from escagent.cli.paths import PathProblem, output_file
 
         try:
-            output_file(db_path, "--db" if db is not None else "the sweep database (--db)")
+            output_file(db_path, "--out" if db is not None else "the sweep database (--out)")
         except PathProblem as err:
             typer.echo(f"error: {err}", err=True)
             raise typer.Exit(2) from None

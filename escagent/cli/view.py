@@ -6,19 +6,21 @@ from pathlib import Path
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 INSTALL_HINT = "the viewer needs the 'view' extra: pip install -e '.[view]'"
 LOOPBACK = frozenset({"127.0.0.1", "localhost", "::1"})
 
 
 def register(app: typer.Typer) -> None:
-    app.command("view")(view)
+    app.command("view", cls=command_class("--export"))(view)
 
 
 def view(
     path: Path = typer.Argument(
         ...,
         metavar="PATH",
-        help="An episode record (run --save DIR), a sweep run folder or episodes.sqlite, a memory "
+        help="An episode record (run --out DIR), a sweep run folder or episodes.sqlite, a memory "
         "database, or a folder holding any of them.",
     ),
     port: int = typer.Option(8765, "--port", help="Port to serve on (0: any free port)."),
@@ -26,7 +28,10 @@ def view(
         "127.0.0.1", "--host", help="Interface to serve on; another than 127.0.0.1 is opt-in."
     ),
     export: Path | None = typer.Option(
-        None, "--export", help="Write the pages as a static site into this folder and exit."
+        None,
+        "--out",
+        "-o",
+        help="Write the pages as a static site into this folder and exit (instead of serving).",
     ),
 ) -> None:
     """Serve a local web viewer of PATH (read-only) and print its URL; Ctrl-C stops it.
@@ -34,8 +39,8 @@ def view(
     Pages: a sweep (headline table, sortable episode table, paired comparisons with McNemar's
     discordant pairs), an episode (turns, messages, replies, rejections, events, a step slider over
     frames replayed from the record) and a memory (rules, provenance links to the step that
-    verified them, versions and diffs, gold rules of any level). --export writes the same pages
-    as files that open from disk.
+    verified them, versions and diffs, gold rules of any level). --out DIR writes the same pages
+    as files that open from disk (--out DIR).
     """
     try:
         from escagent.viewer import ViewerError, discover

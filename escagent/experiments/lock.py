@@ -50,7 +50,7 @@ def sweep_lock(db_path: Path) -> Iterator[None]:
             owner = os.pread(fd, 200, 0).decode("utf-8", "replace").strip() or "another process"
             raise SweepLocked(
                 f"another sweep is running on {db_path} ({owner}); wait for it to finish "
-                "(a rerun then resumes what is left) or give this one another --db"
+                "(a rerun then resumes what is left) or give this one another --out"
             ) from None
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"pid {os.getpid()}, since {time.ctime()}".encode(), 0)

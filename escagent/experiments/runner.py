@@ -113,7 +113,7 @@ def worker_log(db_path: Path) -> Path:
 
 
 def default_db(config: ExperimentConfig) -> Path:
-    """Where a sweep's database goes unless ``--db`` says otherwise."""
+    """Where a sweep's database goes unless ``sweep --out`` says otherwise."""
     return Path("runs") / config.name / "episodes.sqlite"
 
 

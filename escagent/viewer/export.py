@@ -1,4 +1,4 @@
-"""``escagent view PATH --export DIR``: every page of the site as files that open from disk."""
+"""``escagent view PATH --out DIR``: every page of the site as files that open from disk."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from .sources import ViewerError
 def export_site(site: Site, out: Path, progress: Callable[[int, int], None] | None = None) -> int:
     """Write every page under ``out`` (created if missing); returns how many were written."""
     if out.exists() and not out.is_dir():
-        raise ViewerError(f"{out}: exists and is not a folder; pass a folder for --export")
+        raise ViewerError(f"{out}: exists and is not a folder; pass a folder for --out")
     pages = site.pages()
     for i, path in enumerate(pages, start=1):
         page = site.render(path)

@@ -1,5 +1,5 @@
 """The viewer's pages: one registry of page kinds, rendered the same way for the live server and
-for ``--export`` (relative links, ``.html`` names, all data in the page), so an exported folder
+for ``view --out`` (relative links, ``.html`` names, all data in the page), so an exported folder
 opens from disk.
 
 Page paths are ``index.html``, ``sweep/<sweep id>.html``, ``episode/<episode id>.html``,
@@ -122,7 +122,7 @@ class Site:
             yield record.id
 
     def pages(self) -> list[str]:
-        """Every page path of the site (what ``--export`` writes)."""
+        """Every page path of the site (what ``view --out`` writes)."""
         out = ["index.html", *(f"static/{name}" for name in STATIC)]
         out += [f"sweep/{s.id}.html" for s in self.sources.sweeps]
         out += [f"memory/{m}.html" for m in self.memory_pages]

@@ -1,6 +1,6 @@
 """What ``escagent view PATH`` can show, found under PATH and opened read-only.
 
-PATH is an episode record (``run --save DIR`` writes ``DIR/record.json``; ``--record FILE`` any JSON
+PATH is an episode record (``run --out DIR`` writes ``DIR/record.json``; ``--record FILE`` any JSON
 file of an :class:`~escagent.types.EpisodeRecord`), a sweep database (``episodes.sqlite``), a memory
 database, or a folder holding any of them (a sweep's run folder holds its database and, for memory
 agents, ``memory/*.sqlite``). SQLite files are opened with ``mode=ro`` and ``query_only``: the
@@ -113,7 +113,7 @@ def read_record(path: Path) -> dict[str, Any]:
         missing = sorted(_RECORD_KEYS - set(data)) if isinstance(data, dict) else []
         raise ViewerError(
             f"{path}: JSON, but not an escagent episode record (missing {', '.join(missing)}); "
-            "`escagent run --save DIR` writes one as DIR/record.json"
+            "`escagent run --out DIR` writes one as DIR/record.json"
         )
     return data
 
@@ -123,7 +123,7 @@ def discover(path: str | Path) -> Sources:
     root = Path(path).expanduser()
     if not root.exists():
         raise ViewerError(
-            f"{root}: no such file or folder; give an episode record (run --save DIR), a sweep "
+            f"{root}: no such file or folder; give an episode record (run --out DIR), a sweep "
             "run folder or episodes.sqlite, or a memory database"
         )
     found = Sources(root=root.resolve() if root.is_dir() else root.resolve().parent)

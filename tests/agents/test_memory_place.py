@@ -66,7 +66,7 @@ def test_global_memory_only_by_name(global_db: Path) -> None:
 def test_every_cli_run_says_where_its_memory_lives(global_db: Path, tmp_path: Path) -> None:
     runner = CliRunner()
     result = runner.invoke(
-        app, ["run", "--agent", "explorer", "--level", "lvl_1", "--no-png", "--json"]
+        app, ["run", "--agent", "explorer", "--level", "lvl_1", "--no-png", "--format", "json"]
     )
     assert result.exit_code == 0, result.output
     assert "memory 'default': private, in this process only" in result.stderr
@@ -74,7 +74,17 @@ def test_every_cli_run_says_where_its_memory_lives(global_db: Path, tmp_path: Pa
     db = tmp_path / "c.db"
     result = runner.invoke(
         app,
-        ["curriculum", "--agent", "explorer", "--levels", "lvl_1,lvl_3", "--memory-db", str(db)],
+        [
+            "curriculum",
+            "--agent",
+            "explorer",
+            "--level",
+            "lvl_1",
+            "--level",
+            "lvl_3",
+            "--memory-db",
+            str(db),
+        ],
     )
     assert result.exit_code == 0, result.output
     assert result.stderr.count(f"memory 'curriculum': {db}") == 2  # once per level

@@ -91,7 +91,7 @@ def test_cli_runs_single_shot_end_to_end(server: OpenAIStandIn) -> None:
         [
             "run", "--agent", "single-shot", "--level", "lvl_1", "--backend", "openai",
             "--model", "qwen2.5-7b", "--backend-opt", f"base_url={server.base_url}",
-            "--json", "--no-png",
+            "--format", "json", "--no-png",
         ],
     )  # fmt: skip
     assert result.exit_code == 0, result.output

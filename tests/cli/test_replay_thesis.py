@@ -21,7 +21,7 @@ def files(reference: Path) -> list[str]:
 
 
 def test_json_reproduces_every_published_count(reference: Path, files: list[str]) -> None:
-    result = runner.invoke(app, ["replay-thesis", *files, "--json", "--check"])
+    result = runner.invoke(app, ["replay-thesis", *files, "--format", "json", "--check"])
     assert result.exit_code == 0, result.output
     ours = json.loads(result.stdout)
     published = strip_notes(json.loads((reference / "thesis_results.json").read_text()))
@@ -66,7 +66,7 @@ def test_a_subset_of_runs_is_reported_as_mismatch(reference: Path, tmp_path: Pat
     result = runner.invoke(app, ["replay-thesis", str(subset)], env={"COLUMNS": "120"})
     assert result.exit_code == 0, result.output
     assert "✗" in result.stdout and "rows differ from the thesis" in result.stdout
-    checked = runner.invoke(app, ["replay-thesis", str(subset), "--check", "--json"])
+    checked = runner.invoke(app, ["replay-thesis", str(subset), "--check", "--format", "json"])
     assert checked.exit_code == 1
     assert (
         sum(v["Total"] for v in json.loads(checked.stdout)["llm_single_shot"]["byAffs"].values())

@@ -51,7 +51,8 @@ def test_run_json_prints_one_object(tmp_path: Path) -> None:
         "lvl_1",
         "--seed",
         "2",
-        "--json",
+        "--format",
+        "json",
         "--png",
         str(png),
         *scripted({"plan": "go right", "actionSeq": [0] * 14}),
@@ -79,7 +80,8 @@ def test_agent_options_reach_the_agent(tmp_path: Path) -> None:
         "--encoding=text",
         "--max-steps",
         "9",
-        "--json",
+        "--format",
+        "json",
         "--no-png",
         "--record",
         str(record),
@@ -115,7 +117,9 @@ def test_human_output_shows_plan_actions_outcome(tmp_path: Path) -> None:
 
 
 def test_invalid_reply_reported_not_crashing(tmp_path: Path) -> None:
-    result = invoke("run", "--level", "lvl_1", "--json", "--no-png", *scripted("no json here"))
+    result = invoke(
+        "run", "--level", "lvl_1", "--format", "json", "--no-png", *scripted("no json here")
+    )
     assert result.exit_code == 1  # no model decision at all (issue 18): said, not crashed
     data = json.loads(result.stdout)
     assert data["plan"] == "" and data["steps"] == 0
@@ -177,7 +181,8 @@ def test_other_agents_share_the_command() -> None:
         "1",
         "--max-steps",
         "30",
-        "--json",
+        "--format",
+        "json",
         "--no-png",
     )
     assert result.exit_code == 0, result.output
@@ -205,7 +210,8 @@ def test_prompt_show_json_is_the_exact_messages(encoding: str) -> None:
         "cot",
         "--encoding",
         encoding,
-        "--json",
+        "--format",
+        "json",
     )
     assert result.exit_code == 0, result.output
     env = make("lvl_5")
@@ -255,7 +261,8 @@ def test_run_help_lists_every_agent_option_with_its_description() -> None:
         for name, param in parameters(resolve(agent)).named.items():
             if name in ("backend", "model", "backend_options", "max_steps"):
                 continue  # common options, listed above
-            flag = f"--{name.replace('_', '-')}:"
+            # a closed-loop agent's step budget is the common --max-steps (the one grammar)
+            flag = "--max-steps:" if name == "env_steps" else f"--{name.replace('_', '-')}:"
             assert flag in section, f"{agent}: {flag} missing from run --help"
             assert param.help.replace("``", "")[:30] in section
 

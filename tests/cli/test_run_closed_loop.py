@@ -32,7 +32,8 @@ def test_feedback_json_summary_has_turns_and_budgets(tmp_path: Path) -> None:
         "scripted",
         "--backend-opt",
         f"replies={BLOCKED_THEN_GOAL}",
-        "--json",
+        "--format",
+        "json",
         "--png",
         str(tmp_path / "final.png"),
     )
@@ -56,7 +57,7 @@ def test_feedback_live_view_and_saved_episode(tmp_path: Path) -> None:
         "--backend-opt",
         f"replies={BLOCKED_THEN_GOAL}",
         "--no-png",
-        "--save",
+        "--out",
         str(tmp_path / "ep"),
     )
     assert result.exit_code == 0, result.output
@@ -86,7 +87,8 @@ def test_discovery_json_adds_world_model_fields(tmp_path: Path) -> None:
         str(tmp_path / "m.db"),
         "--memory",
         "cli",
-        "--json",
+        "--format",
+        "json",
         "--no-png",
     )
     assert result.exit_code == 0, result.output
@@ -137,8 +139,10 @@ def test_curriculum_carries_one_memory_across_levels(tmp_path: Path) -> None:
         app,
         [
             "curriculum",
-            "--levels",
-            "lvl_1,lvl_3",
+            "--level",
+            "lvl_1",
+            "--level",
+            "lvl_3",
             "--backend",
             "scripted",
             "--backend-opt",
@@ -151,7 +155,8 @@ def test_curriculum_carries_one_memory_across_levels(tmp_path: Path) -> None:
             "1",
             "--score-levels",
             "generated:test-false_wall/000",
-            "--json",
+            "--format",
+            "json",
         ],
         catch_exceptions=False,
     )
@@ -178,7 +183,8 @@ def test_cache_replays_an_episode_without_model_calls(tmp_path: Path) -> None:
         "3",
         "--seed",
         "4",
-        "--json",
+        "--format",
+        "json",
         "--no-png",
         "--cache",
         cache,

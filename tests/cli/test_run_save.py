@@ -34,7 +34,7 @@ def test_an_episode_without_actions_saves_record_gif_and_summary(tmp_path: Path)
     crashed in the GIF writer after the episode, printing nothing."""
     save = tmp_path / "D"
     png = tmp_path / "run.png"
-    result = invoke(*_no_action_args(tmp_path), "--save", str(save), "--png", str(png))
+    result = invoke(*_no_action_args(tmp_path), "--out", str(save), "--png", str(png))
     assert result.exit_code == 0, result.output
     record = json.loads((save / "record.json").read_text())
     assert record["actions"] == [] and record["llm_calls"] == 2
@@ -58,7 +58,7 @@ def test_a_failing_picture_never_loses_the_record(
     monkeypatch.setattr(escagent.media, "save_gif", broken)
     monkeypatch.setattr(escagent.media, "start_end_png", broken)
     save = tmp_path / "D"
-    result = invoke(*_no_action_args(tmp_path), "--save", str(save), "--json")
+    result = invoke(*_no_action_args(tmp_path), "--out", str(save), "--format", "json")
     assert result.exit_code == 0, result.output
     assert json.loads((save / "record.json").read_text())["llm_calls"] == 2
     assert "warning: could not write the GIF (TypeError: the GIF writer broke)" in result.output

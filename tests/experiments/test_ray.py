@@ -122,7 +122,7 @@ def test_kill_9_of_the_driver_then_resume(cluster: RayCluster, tmp_path: Path) -
     path.write_text(yaml.safe_dump(_big_grid()), encoding="utf-8")
     db = tmp_path / "killed.sqlite"
     total = len(expand(parse_config(_big_grid())))
-    command = [ESCAGENT, "sweep", str(path), "--db", str(db), "--engine", "ray"]
+    command = [ESCAGENT, "sweep", str(path), "--out", str(db), "--engine", "ray"]
     command += ["--address", cluster.address, "--workers", "2"]
     tag = f"escagent-ray-driver-{uuid.uuid4().hex}"
     driver = subprocess.Popen(

@@ -62,7 +62,7 @@ def _tagged_processes(tag: str) -> list[int]:
 def _start(path: Path, db: Path, tag: str) -> subprocess.Popen[bytes]:
     env = {**os.environ, "ESCAGENT_TEST_TAG": tag}
     return subprocess.Popen(
-        [ESCAGENT, "sweep", str(path), "--db", str(db), "--workers", "2"],
+        [ESCAGENT, "sweep", str(path), "--out", str(db), "--workers", "2"],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -157,7 +157,7 @@ def test_ctrl_c_stops_and_resume_finishes(
         tag = f"escagent-int-{uuid.uuid4().hex}"
         env = {**os.environ, "ESCAGENT_TEST_TAG": tag}
         proc = subprocess.Popen(
-            _with_ctrl_c([ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"]),
+            _with_ctrl_c([ESCAGENT, "sweep", str(path), "--out", str(db), "-w", "2"]),
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
@@ -185,7 +185,7 @@ def test_ctrl_c_stops_and_resume_finishes(
         server.release.set()
         server.answer_limit = None
         resumed = subprocess.run(
-            [ESCAGENT, "sweep", str(path), "--db", str(db), "-w", "2"],
+            [ESCAGENT, "sweep", str(path), "--out", str(db), "-w", "2"],
             capture_output=True,
             timeout=1200,  # a hang guard: 236 episodes on a loaded machine take a minute
         )

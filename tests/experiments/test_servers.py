@@ -282,10 +282,10 @@ def test_cli_refuses_cost_limit_without_prices_and_address_without_ray(tmp_path:
     path.write_text(json.dumps(_priced(axes={"models": [scripted_model()]})), encoding="utf-8")
     runner = CliRunner()
     db = str(tmp_path / "x.sqlite")
-    no_price = runner.invoke(app, ["sweep", str(path), "--db", db, "--cost-limit", "1"])
+    no_price = runner.invoke(app, ["sweep", str(path), "--out", db, "--cost-limit", "1"])
     assert no_price.exit_code == 2 and "has a price" in no_price.output
-    address = runner.invoke(app, ["sweep", str(path), "--db", db, "--address", "auto"])
+    address = runner.invoke(app, ["sweep", str(path), "--out", db, "--address", "auto"])
     assert address.exit_code == 2 and "--engine ray" in address.output
-    engine = runner.invoke(app, ["sweep", str(path), "--db", db, "--engine", "spark"])
+    engine = runner.invoke(app, ["sweep", str(path), "--out", db, "--engine", "spark"])
     assert engine.exit_code == 2 and "local, ray" in engine.output
     assert not Path(db).exists()  # refused before anything was written

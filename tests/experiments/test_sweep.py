@@ -148,22 +148,22 @@ def test_cli_dry_run_and_run(write_config: Callable[..., Path], tmp_path: Path) 
     path = write_config(small_grid())
     db = tmp_path / "cli.sqlite"
     runner = CliRunner()
-    dry = runner.invoke(app, ["sweep", str(path), "--db", str(db), "--dry-run"])
+    dry = runner.invoke(app, ["sweep", str(path), "--out", str(db), "--dry-run"])
     assert dry.exit_code == 0, dry.output
     assert "small: 12 episodes" in dry.output and "done 0/12, to run 12" in dry.output
     assert not db.exists()
     run = runner.invoke(
-        app, ["sweep", str(path), "--db", str(db), "-w", "2", "--set", "seeds.count=1"]
+        app, ["sweep", str(path), "--out", str(db), "-w", "2", "--set", "seeds.count=1"]
     )
     assert run.exit_code == 0, run.output
     assert "6 episodes in" in run.output
-    dry = runner.invoke(app, ["sweep", str(path), "--db", str(db), "--dry-run"])
+    dry = runner.invoke(app, ["sweep", str(path), "--out", str(db), "--dry-run"])
     assert "done 6/12, to run 6" in dry.output
-    done = runner.invoke(app, ["sweep", str(path), "--db", str(db)])
+    done = runner.invoke(app, ["sweep", str(path), "--out", str(db)])
     assert done.exit_code == 0 and "6 episodes in" in done.output
     assert (
         "all 12/12 episodes are done"
-        in runner.invoke(app, ["sweep", str(path), "--db", str(db)]).output
+        in runner.invoke(app, ["sweep", str(path), "--out", str(db)]).output
     )
 
 

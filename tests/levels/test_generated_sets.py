@@ -92,8 +92,8 @@ def test_a_set_is_a_sweep_axis() -> None:
 
 def test_run_and_show_accept_a_generated_reference() -> None:
     ref = "generated:test-key_keydoor/003"
-    shown = CliRunner().invoke(app, ["levels", "show", ref])
+    shown = CliRunner().invoke(app, ["levels", "show", "--level", ref])
     assert shown.exit_code == 0 and ref in shown.output
-    run = CliRunner().invoke(app, ["run", "--agent", "oracle", "--level", ref, "--json"])
+    run = CliRunner().invoke(app, ["run", "--agent", "oracle", "--level", ref, "--format", "json"])
     assert run.exit_code == 0, run.output
     assert '"completed": true' in run.output

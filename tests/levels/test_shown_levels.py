@@ -16,7 +16,7 @@ TINY = "name: tiny\n{header}grid:\nwwwww\nw{row}w\nwwwww\n"
 
 
 def _show(*args: str) -> str:
-    result = CliRunner().invoke(app, ["levels", "show", *args])
+    result = CliRunner().invoke(app, ["levels", "show", "--level", *args])
     assert result.exit_code == 0, result.output
     return result.stdout
 

@@ -89,7 +89,7 @@ def test_cli_scores_a_memory_and_references(tmp_path: Path) -> None:
     rules = [(parse_rule(t), "verified", "test", "") for t in ("blocks(grey)", "pushable(orange)")]
     store.put_rules("mine", rules, "verified", "test")  # type: ignore[arg-type]
     store.close()
-    args = ["memory", "score", "--memory-db", str(db), "--levels", "generated:test-crate_button"]
+    args = ["memory", "score", "--memory-db", str(db), "--level", "generated:test-crate_button"]
     args += ["--reference", "true", "--reference", "empty", "--traces", "1", "--steps", "100"]
     result = CliRunner().invoke(app, [*args, "--format", "json"])
     assert result.exit_code == 0, result.output
@@ -99,7 +99,7 @@ def test_cli_scores_a_memory_and_references(tmp_path: Path) -> None:
     assert rows["empty"]["interaction_accuracy"] == 0.0
     assert 0.0 < rows["memory mine"]["interaction_accuracy"] < 1.0
     assert rows["memory mine"]["steps"] == rows["true"]["steps"]
-    bad = CliRunner().invoke(app, ["memory", "score", "--levels", "lvl_1"])
+    bad = CliRunner().invoke(app, ["memory", "score", "--level", "lvl_1"])
     assert bad.exit_code == 2 and "--memory-db" in bad.output
-    missing = CliRunner().invoke(app, [*args[:4], "--levels", "generated:nope"])
+    missing = CliRunner().invoke(app, [*args[:4], "--level", "generated:nope"])
     assert missing.exit_code == 2 and "shipped sets" in missing.output

@@ -42,8 +42,9 @@ def test_broken_level_files_are_named_and_refused(tmp_path: Path) -> None:
         with pytest.raises(LevelError, match="cannot load level") as err:
             load_level(path)
         assert why in str(err.value) and str(path) in str(err.value)
-        for command in (["levels", "show", str(path)], ["run", "--agent", "random", "--level",
-                                                        str(path), "--no-png"]):  # fmt: skip
+        show = ["levels", "show", "--level", str(path)]
+        run = ["run", "--agent", "random", "--level", str(path), "--no-png"]
+        for command in (show, run):
             result = _invoke(*command)
             assert result.exit_code == 2 and str(path) in result.output, (name, result.output)
             assert "Traceback" not in result.output

@@ -90,7 +90,7 @@ def _wait_for(path: Path, proc: subprocess.Popen[bytes], timeout: float = 120.0)
 def _start_sweep(config: Path, db: Path) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     return subprocess.Popen(
-        [ESCAGENT, "sweep", str(config), "--db", str(db), "--allow-import"],
+        [ESCAGENT, "sweep", str(config), "--out", str(db), "--allow-import"],
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -119,7 +119,7 @@ def test_a_second_sweep_on_one_store_is_refused_until_the_first_is_gone(tmp_path
     _wait_for(started, first)
     with pytest.raises(SweepLocked, match=r"another sweep is running on .*\(pid \d+"):
         run_sweep(parsed, db)
-    second = CliRunner().invoke(app, ["sweep", str(config), "--db", str(db), "--allow-import"])
+    second = CliRunner().invoke(app, ["sweep", str(config), "--out", str(db), "--allow-import"])
     assert second.exit_code == 2 and "another sweep is running" in second.output
     os.kill(first.pid, signal.SIGKILL)  # the owner dies without cleaning up
     first.wait(timeout=60)

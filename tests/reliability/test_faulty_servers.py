@@ -115,7 +115,7 @@ def test_a_run_whose_every_call_failed_exits_non_zero(fault: Behaviour) -> None:
             [
                 "run", "--agent", "feedback", "--level", "lvl_1", "--llm-calls", "2",
                 "--backend", "ollama", "--model", "m", "--backend-opt", f"host={server.host}",
-                "--retries", "0", "--json", "--no-png",
+                "--retries", "0", "--format", "json", "--no-png",
             ],
         )  # fmt: skip
     assert result.exit_code == 1, result.output

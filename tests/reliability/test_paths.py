@@ -59,13 +59,13 @@ def _invoke(*args: str) -> object:
 RUN = ["run", "--agent", "random", "--level", "lvl_1", "--max-steps", "5"]
 
 
-@pytest.mark.parametrize("option", ["--record", "--png", "--cache", "--save"])
+@pytest.mark.parametrize("option", ["--record", "--png", "--cache", "--out"])
 def test_run_checks_its_outputs_before_the_episode(
     option: str, tmp_path: Path, read_only: Path
 ) -> None:
     args = RUN if option != "--cache" else ["run", "--agent", "feedback", "--backend", "scripted"]
     for case, (target, why) in _bad_targets(tmp_path, read_only).items():
-        if option == "--save":
+        if option == "--out":
             if case == "folder for a file":
                 target, why = tmp_path / "a-file", "this is a file; give a folder"
             else:
@@ -91,8 +91,8 @@ def test_memory_export_import_report_levels_and_sweep_check_paths(
         commands = [
             ["memory", "export", "--memory-db", str(db), "-o", str(target)],
             ["memory", "import", str(rules), "--memory-db", str(target)],
-            ["levels", "show", "lvl_1", "--png", str(target)],
-            ["sweep", str(config), "--db", str(target)],
+            ["levels", "show", "--level", "lvl_1", "--png", str(target)],
+            ["sweep", str(config), "--out", str(target)],
         ]
         if case != "folder for a file":
             commands.append(["report", str(tmp_path), "--out", str(folder)])
@@ -115,6 +115,6 @@ def test_the_default_runs_folder_is_checked(
 
 def test_outputs_in_folders_that_do_not_exist_yet_pass_the_check(tmp_path: Path) -> None:
     target = tmp_path / "later" / "record.json"
-    result = _invoke(*RUN, "--record", str(target), "--no-png", "--json")
+    result = _invoke(*RUN, "--record", str(target), "--no-png", "--format", "json")
     assert result.exit_code == 0 and target.is_file()
     json.loads(target.read_text(encoding="utf-8"))

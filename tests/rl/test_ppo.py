@@ -107,7 +107,7 @@ def test_cli_train_and_eval(tmp_path: Path) -> None:
             "eval",
             "--policy",
             str(policy),
-            "--db",
+            "--out",
             str(db),
             "--episodes",
             "2",
@@ -138,12 +138,12 @@ def test_default_budget_learns_lvl_1_and_not_moved_goals(tmp_path: Path) -> None
 
 def test_train_on_a_generated_distribution(tmp_path: Path) -> None:
     policy = tmp_path / "gen.zip"
-    args = ["rl", "train", "--levels", "generated:false_wall@8x8", "--out", str(policy)]
+    args = ["rl", "train", "--level", "generated:false_wall@8x8", "--out", str(policy)]
     args += ["--timesteps", "1024", "--n-envs", "2", "--max-steps", "30"]
     trained = CliRunner().invoke(app, args)
     assert trained.exit_code == 0, trained.output
     assert policy_info(policy)["level"] == "generated:false_wall@8x8"
     env = make_env(levels="generated:false_wall@8x8")
     assert env.reset(seed=0)[0].shape == (8 * 8 * 3 + 4,)
-    bad = CliRunner().invoke(app, ["rl", "train", "--levels", "generated:teleport@8x8"])
+    bad = CliRunner().invoke(app, ["rl", "train", "--level", "generated:teleport@8x8"])
     assert bad.exit_code == 2 and "known:" in bad.output

@@ -196,7 +196,7 @@ def test_export_writes_every_page_with_working_relative_links(site: Site, tmp_pa
 
 def test_view_command_exports_and_reports_bad_paths(sample: Path, tmp_path: Path) -> None:
     runner = CliRunner()
-    result = runner.invoke(cli_app, ["view", str(sample / "episode"), "--export", str(tmp_path)])
+    result = runner.invoke(cli_app, ["view", str(sample / "episode"), "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "episode" / "r0.html").is_file() and "file://" in result.output
     missing = runner.invoke(cli_app, ["view", str(tmp_path / "missing.sqlite")])
