@@ -13,6 +13,8 @@ from pathlib import Path
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 train_app = typer.Typer(
     help="Train the embedded planner: expert data on generated training levels (train data), "
     "LoRA fine-tuning of the packaged Gemma 3 270M on it (train fit, extra 'train').",
@@ -28,7 +30,7 @@ def _split(text: str) -> list[str]:
     return [part.strip() for part in text.split(",") if part.strip()]
 
 
-@train_app.command("data")
+@train_app.command("data", cls=command_class("--env-steps"))
 def data(
     out: Path = typer.Option(..., "--out", "-o", help="The JSONL file to write."),
     mechanics: str | None = typer.Option(
@@ -49,7 +51,7 @@ def data(
     ),
     histories: str = typer.Option("1,2,3", "--histories", help="History lengths, used in turn."),
     llm_calls: int = typer.Option(60, "--llm-calls", min=1, help="Decisions per episode at most."),
-    env_steps: int = typer.Option(600, "--env-steps", min=1, help="Steps per episode at most."),
+    env_steps: int = typer.Option(600, "--max-steps", min=1, help="Steps per episode at most."),
     force: bool = typer.Option(False, "--force", help="Replace an existing --out file."),
 ) -> None:
     """Run the experts through the closed loop on generated training levels and write each

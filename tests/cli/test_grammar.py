@@ -116,6 +116,11 @@ EQUIVALENT = [
     (("rl", "eval"), ["--db", "e.sqlite"], ["--out", "e.sqlite"]),
     (("view",), ["runs", "--export", "site"], ["runs", "--out", "site"]),
     (("demo",), ["--png", "a.png"], ["--out", "a.png"]),
+    (
+        ("train", "data"),
+        ["-o", "d.jsonl", "--env-steps", "9"],
+        ["-o", "d.jsonl", "--max-steps", "9"],
+    ),
     (("levels", "show"), ["lvl_1", "--seed", "2"], ["--level", "lvl_1", "--seed", "2"]),
     (("levels", "show"), ["--png", "x.png", "lvl_2"], ["--png", "x.png", "-l", "lvl_2"]),
 ]
