@@ -354,10 +354,6 @@ class MemoryResult(BaseModel):
     memory: str
     memory_db: str
 
-    def to_extra(self) -> dict[str, Any]:
-        """The flat keys of the record's JSON ``extra``."""
-        return self.model_dump()
-
 
 class OracleFacts(BaseModel):
     """What the oracle's record says about its plan (:attr:`EpisodeRecord.oracle`): proven
