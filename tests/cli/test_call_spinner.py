@@ -63,7 +63,7 @@ def test_run_in_a_pipe_prints_no_spinner_with_or_without_quiet() -> None:
     runner = CliRunner()
     args = ["run", "--agent", "single-shot", "--level", "lvl_1", "--no-png"]
     args += ["--backend", "scripted", "--backend-opt", f"replies={json.dumps([REPLY])}"]
-    for extra in ([], ["--quiet"], ["-q", "--json"]):
+    for extra in ([], ["--quiet"], ["-q", "--format", "json"]):
         result = runner.invoke(app, [*args, *extra], catch_exceptions=False)
         assert result.exit_code == 0, result.output
         assert "model call" not in result.output and "\x1b[" not in result.output
