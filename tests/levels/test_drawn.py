@@ -44,7 +44,9 @@ def test_options_other_than_the_defaults_are_in_the_name() -> None:
 
 
 def test_levels_show_prints_a_drawn_level_that_loads_as_a_file(tmp_path) -> None:
-    result = CliRunner().invoke(app, ["levels", "show", "generated:false_wall@9x9/4", "--source"])
+    result = CliRunner().invoke(
+        app, ["levels", "show", "--level", "generated:false_wall@9x9/4", "--source"]
+    )
     assert result.exit_code == 0, result.output
     path = tmp_path / "drawn.level"
     path.write_text(result.output, encoding="utf-8")
