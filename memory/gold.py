@@ -10,7 +10,9 @@ and any crafted one:
 * a key with a key door: ``opens(carrying yellow, cyan)``; two keys or more:
   ``blocks(carrying yellow, yellow)`` (one key at a time);
 * crates, a button and button doors: ``push(orange onto pink)``, the door rules
-  ``push(orange onto pink) -> blue disappears`` and ``push(orange off pink) -> blue reappears``;
+  ``push(orange onto pink) -> blue disappears`` (``push(orange onto last pink) -> blue
+  disappears`` with two buttons or more: covering one of them opens nothing) and ``push(orange off
+  pink) -> blue reappears``;
   when no crate can reach a button without crossing brown cells, ``push(orange onto brown)``;
 * ``keycrate_creation``: a crate absorbs a key, the carried key goes into a crate pushed into
   another, a key crate is pushed and unlocks a key door;
@@ -47,6 +49,7 @@ _BUTTONS = (
     "push(orange onto pink) -> blue disappears",
     "push(orange off pink) -> blue reappears",
 )
+_LAST_BUTTON = "push(orange onto last pink) -> blue disappears"
 _TAGS: dict[Discovery, tuple[str, ...]] = {
     Discovery.KEYCRATE_CREATION: (
         "push(orange into yellow) -> orange becomes purple, yellow disappears",
@@ -99,6 +102,9 @@ def gold_rules(level: str | Path | Level) -> list[Rule]:
         texts.add("blocks(carrying yellow, yellow)")
     if "c" in letters and "p" in letters and ("d" in letters or "D" in letters):
         texts.update(_BUTTONS)
+        if letters["p"] >= 2:  # covering one button of several opens nothing: the last one does
+            texts.discard(_BUTTONS[1])
+            texts.add(_LAST_BUTTON)
         if "f" in letters and _button_needs_brown(lv):
             texts.add("push(orange onto brown)")
     for tag in lv.discoveries:

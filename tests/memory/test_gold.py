@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 from escagent.levels import builtin_names
+from escagent.levels.generated import set_members, shipped_sets
 from escagent.memory import gold_rules, gold_text, holds, level_colours, parse_rule, score
 
 #: The rules each thesis gold NLWM statement asserts, by colour (the lvl_12 statements say more).
@@ -42,6 +43,20 @@ def test_every_gold_rule_holds_and_is_about_the_level(name: str) -> None:
         assert holds(rule, name), (name, rule.text)
         assert rule.colours() <= colours, (name, rule.text)
     assert gold_text(name).count("\n") == len(rules) - 1
+
+
+def test_every_gold_rule_holds_on_every_shipped_test_level() -> None:
+    """Generated levels have two buttons where the thesis' have one: the door rule is then the
+    one about the last button (covering one of two opens nothing)."""
+    two_buttons = 0
+    for name in shipped_sets():
+        for ref in set_members(name):
+            rules = gold_rules(ref)
+            for rule in rules:
+                assert holds(rule, ref), (ref, rule.text)
+            if "push(orange onto last pink) -> blue disappears" in {r.text for r in rules}:
+                two_buttons += 1
+    assert two_buttons > 5
 
 
 def test_gold_sets_cover_the_thesis_nlwm(reference: Path) -> None:
