@@ -455,4 +455,8 @@ def availability(**kwargs: Any) -> tuple[bool, str]:
     except (BackendUnavailable, FileNotFoundError, ImportError) as err:
         return False, str(err)
     state = "assembled" if target.is_file() else "assembled on first use"
-    return True, f"packaged Gemma 3 270M ({state}: {target})"
+    from .adapters import shipped_adapters
+
+    names = ", ".join(shipped_adapters())
+    shipped = f"; LoRA adapters shipped (adapter=NAME): {names}" if names else ""
+    return True, f"packaged Gemma 3 270M ({state}: {target}){shipped}"
