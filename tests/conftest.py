@@ -21,3 +21,21 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def load_json(path: Path) -> Any:
     return json.loads(path.read_text(encoding="utf-8"))
+
+
+@pytest.fixture(scope="session")
+def gemma_base() -> tuple[Any, Any]:
+    """(model, tokenizer) of the packaged Gemma 3 270M in transformers (float32), loaded once per
+    test session (minutes on the shared cores: the GGUF is dequantised) and shared by the
+    training tests and the transformers backend's. No cache is written: tests write only under
+    tmp_path. Without the ``train`` extra this fails loudly (CI installs it), it is never skipped.
+    """
+    import torch
+
+    from escagent.backends.hf_models import register_base
+    from escagent.train.base_model import load_base
+
+    torch.set_num_threads(1)
+    model, tokenizer = load_base(keep=False)
+    register_base(model, tokenizer)
+    return model, tokenizer

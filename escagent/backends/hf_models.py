@@ -97,6 +97,18 @@ def load_base(model: str | Path | None = None) -> LoadedModel:
         return _bases[key]
 
 
+def register_base(model: Any, tokenizer: Any, source: str | Path | None = None) -> LoadedModel:
+    """Make an already loaded base model the process-wide one for ``source`` (see
+    :func:`model_source`), so that a caller that loaded it another way (the trainer's cached
+    copy, a test session's one load) shares it with the backend instead of loading it again."""
+    key = str(model_source(source))
+    with _lock:
+        if key not in _bases:
+            model.eval()
+            _bases[key] = LoadedModel(model, tokenizer, key, None, threading.Lock())
+        return _bases[key]
+
+
 def fresh_copy(base: LoadedModel) -> Any:
     """A deep copy of a loaded base model (about a second for 268M parameters), to train or to
     attach an adapter to without touching the shared base."""

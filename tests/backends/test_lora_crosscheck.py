@@ -2,7 +2,7 @@
 the next-token logits the way transformers + peft move them on the float32 base.
 
 One load of the packaged Gemma 3 270M in transformers (2-3 minutes here) is shared by every test
-of the process (:func:`escagent.backends.hf_models.load_base` caches it). The adapter is a random
+of the session (the ``gemma_base`` fixture of ``tests/conftest.py``). The adapter is a random
 test adapter (non-zero lora_B) made with peft in ``tmp_path``; never a trained model.
 """
 
@@ -31,8 +31,8 @@ PROMPTS = [
 
 
 @pytest.fixture(scope="module")
-def hf() -> Any:
-    return load_base()
+def hf(gemma_base: tuple[Any, Any]) -> Any:
+    return load_base()  # the session's one load (gemma_base registers it)
 
 
 @pytest.fixture(scope="module")
