@@ -11,7 +11,9 @@ set's ``manifest.json`` records the generator command that made it (see
 
 from __future__ import annotations
 
+import importlib
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -79,13 +81,19 @@ def _set_folder(name: str, ref: str) -> Path:
     return folder
 
 
+#: Where generator draws are made, as ``module:function`` imported on first use. The generator
+#: (layer 6 of docs/CONTRIBUTING.md) runs the oracle, which loads levels through this module, so
+#: this layer names it instead of importing it (the inversion of Gymnasium's ``entry_point``).
+DRAW_LOADER = "escagent.levels.drawn:load_drawn"
+
+
 def load_generated(ref: str) -> Level:
     """Load ``generated:<set>/<index>`` (the index with or without leading zeros), or a generator
     draw ``generated:<mechanics>@<WxH>/<seed>`` (see :mod:`.drawn`)."""
     body = ref.removeprefix(GENERATED_PREFIX)
     if "@" in body:
-        from .drawn import load_drawn  # runs the generator, which loads levels itself
-
+        module, _, function = DRAW_LOADER.partition(":")
+        load_drawn: Callable[[str], Level] = getattr(importlib.import_module(module), function)
         return load_drawn(ref)
     name, sep, index = body.partition("/")
     folder = _set_folder(name, ref)

@@ -57,7 +57,7 @@ def model_source(model: str | Path | None) -> Path:
     """The model a ``model`` option names: a HF directory, a ``.gguf`` file, or (``None``) the
     packaged Gemma 3 270M GGUF."""
     if model is None:
-        from .llamacpp import default_model_path
+        from .packaged_model import default_model_path
 
         return default_model_path()
     path = Path(model).expanduser()

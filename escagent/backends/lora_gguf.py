@@ -348,7 +348,7 @@ def main(argv: list[str] | None = None) -> None:
     args = list(sys.argv[1:] if argv is None else argv)
     if not 1 <= len(args) <= 2:
         raise SystemExit("usage: python -m escagent.backends.lora_gguf ADAPTER_DIR [OUT.gguf]")
-    from .llamacpp import default_model_path
+    from .packaged_model import default_model_path
 
     folder = Path(args[0])
     out = Path(args[1]) if len(args) == 2 else folder / "adapter.gguf"

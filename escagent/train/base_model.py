@@ -51,7 +51,7 @@ def gguf_path(path: Path | None = None) -> Path:
         if not path.is_file():
             raise FileNotFoundError(f"no GGUF file at {path}")
         return path
-    from escagent.backends.llamacpp import default_model_path
+    from escagent.backends.packaged_model import default_model_path
 
     return default_model_path()
 

@@ -82,3 +82,14 @@ def test_levels_list_tables_the_shipped_sets() -> None:
     row = next(line for line in result.output.splitlines() if "test-key_keydoor " in line)
     assert "generated:test-key_keydoor" in row and " 30 " in row and "12x12" in row
     assert "escagent levels generate --mechanics key_keydoor" in result.output
+
+
+def test_the_draw_loader_is_named_not_imported() -> None:
+    """The loader (layer 1) names the generator's draw loader (layer 6); the name must resolve."""
+    import importlib
+
+    from escagent.levels import drawn
+    from escagent.levels.generated import DRAW_LOADER
+
+    module, _, function = DRAW_LOADER.partition(":")
+    assert getattr(importlib.import_module(module), function) is drawn.load_drawn
