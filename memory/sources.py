@@ -32,6 +32,17 @@ def parse_source(spec: str) -> tuple[str, str, str]:
     return db, name, version
 
 
+def describe_source(spec: str) -> str:
+    """Where a ``memory:`` world model condition reads from, for the start of a run; raises
+    ``ValueError`` (saying how to name a database) when the spec names none."""
+    from .store import chosen_db_path
+
+    db, name, version = parse_source(spec)
+    path = chosen_db_path(db or None, f"memory:FILE::{name}")
+    at = f" version {version}" if version else ""
+    return f"world model: memory {name!r}{at} of {path} (read only)"
+
+
 def memory_world_model(spec: str) -> list[Any]:
     """The world-model rules a ``memory:`` condition names (verified and given rules now, or the
     rules of a recorded version): the "discovered" and "transferred" NLWM conditions."""

@@ -32,6 +32,7 @@ from .llm_common import (
     gold_world_model,
     memory_world_model,
 )
+from .memory_place import nlwm_source
 from .options import FeedbackOptions, LoopOptions
 
 
@@ -95,6 +96,11 @@ class FeedbackAgent(EpisodeAgent):
     name = "feedback"
     closed_loop = True
     Options: ClassVar[type[LoopOptions]] = FeedbackOptions
+
+    @property
+    def memory_location(self) -> str | None:
+        """Where a ``memory:`` world model is read from (the CLI prints it), else None."""
+        return nlwm_source(self.nlwm)
 
     def __init__(self, **options: Any) -> None:
         self.options = self.Options(**options)

@@ -68,3 +68,15 @@ class MemoryPlace:
         if str(self.requested) == GLOBAL:
             return f"memory {name!r}: the shared global memory {path}"
         return f"memory {name!r}: {path}"
+
+
+def nlwm_source(nlwm: object) -> str | None:
+    """Where a ``memory:`` world model condition (``--nlwm memory:...``) reads from, as one line
+    for the start of a run; None for any other condition. Raises ``ValueError`` saying how to
+    name a database when the condition names none (see
+    :func:`escagent.memory.store.chosen_db_path`)."""
+    if not (isinstance(nlwm, str) and nlwm.startswith("memory:")):
+        return None
+    from escagent.memory.sources import describe_source
+
+    return describe_source(nlwm)

@@ -35,6 +35,7 @@ from escagent.types import TurnRecord
 
 from .base import EpisodeAgent
 from .llm_common import LazyBackend
+from .memory_place import nlwm_source
 
 #: Bounds of the schema on grammar-constrained backends (characters of plan, codes in actionSeq).
 DEFAULT_PLAN_CHARS = 160
@@ -124,6 +125,11 @@ class SingleShotAgent(EpisodeAgent):
         self.random_goal = random_goal
 
     # ------------------------------------------------------------------ setup
+    @property
+    def memory_location(self) -> str | None:
+        """Where a ``memory:`` world model is read from (the CLI prints it), else None."""
+        return nlwm_source(self.nlwm)
+
     @property
     def backend(self) -> Backend:
         """The backend, built on first use (so listing or configuring an agent loads no model)."""

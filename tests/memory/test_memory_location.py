@@ -78,3 +78,23 @@ def test_nlwm_memory_without_a_file_names_the_ways_to_give_one(
     assert not data_home.exists()
     assert _memory("import", str(rules), "--memory-db", "global", "-m", "demo")[0] == 0
     assert [r.sentence for r in memory_world_model("memory:global::demo")]
+
+
+def test_a_run_on_a_memory_world_model_says_where_it_reads_it(data_home: Path, rules: Path) -> None:
+    from escagent.agents import make_agent
+
+    reply = json.dumps({"plan": "go right", "actionSeq": [0] * 14})
+    run = ["run", "--agent", "single-shot", "--level", "lvl_1", "--no-png", "--backend"]
+    run += ["scripted", "--backend-opt", f"replies={json.dumps([reply])}", "--nlwm"]
+    result = runner.invoke(app, [*run, "memory:demo"])
+    assert result.exit_code == 2 and "memory:FILE::demo" in result.output
+    assert not data_home.exists()
+    assert _memory("import", str(rules), "--memory-db", "global", "-m", "demo")[0] == 0
+    result = runner.invoke(app, [*run, "memory:global::demo"])
+    shared = data_home / "escagent" / "memory.db"
+    assert result.exit_code == 0, result.output
+    assert f"world model: memory 'demo' of {shared} (read only)" in result.output
+    for agent in ("single-shot", "feedback"):
+        assert make_agent(agent, nlwm="gold").memory_location is None
+        located = make_agent(agent, nlwm=f"memory:{shared}::demo@1").memory_location
+        assert located == f"world model: memory 'demo' version 1 of {shared} (read only)"
