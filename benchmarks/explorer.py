@@ -8,9 +8,13 @@ Two rows per level: ``fresh`` (an empty memory every episode) and ``curriculum``
 carried along the levels in the order given, each level played once), over seeds 0..N-1 (the
 rows give solved/N and medians). ``steps/opt`` is the explorer's steps divided by the oracle's
 shortest plan for the same seed: the price of finding out the rules by acting instead of knowing
-them. ``--small N`` adds a ``small`` row: the first N oracle-solvable random 8x7 rooms of the
-seek tests (``tests/agents/test_explorer_seek.py``), from an empty memory, seed 0;
-``--generated N`` a row per shipped generated test set (``levels/generated/test-*``, first N).
+them. ``solved`` carries its 95% Wilson interval; ``prediction`` is the event-prediction score of
+the episode's final world model: the share of interaction steps of two random-action traces of
+the level that its verified rules predict right (``memory.predict.prediction_summary``).
+``--small N`` adds a ``small`` row: the first N oracle-solvable random 8x7 rooms of the seek
+tests (``tests/agents/test_explorer_seek.py``), from an empty memory, seed 0; ``--generated N``
+a row per shipped generated test set (``levels/generated/test-*``, first N, seed 0) and one
+pooled over every set.
 """
 
 from __future__ import annotations
@@ -25,14 +29,20 @@ import time
 from pathlib import Path
 from typing import Any
 
+from escagent.memory.predict import prediction_summary
+
 from escagent.agents.explorer import ExplorerAgent
+from escagent.metrics.stats import wilson
 from escagent.planning.oracle import optimal_steps
 
 GENERATED = Path(__file__).resolve().parents[1] / "levels" / "generated"
 DEFAULT_LEVELS = ("lvl_1", "lvl_3", "lvl_5", "lvl_9", "lvl_11", "lvl_12")
 
 
-def row(mode: str, level: str, record: Any, optimum: int | None) -> dict[str, Any]:
+def row(
+    mode: str, level: str, record: Any, optimum: int | None, where: Any = None
+) -> dict[str, Any]:
+    """One episode's line; ``where``: the level itself when ``level`` is only its name."""
     ratio = record.steps / optimum if record.completed and optimum else None
     return {
         "mode": mode,
@@ -44,6 +54,9 @@ def row(mode: str, level: str, record: Any, optimum: int | None) -> dict[str, An
         "tests": len(record.extra["tests"]),
         "precision": record.extra["world_model_precision"],
         "recall": record.extra["world_model_recall"],
+        "prediction": prediction_summary(record.extra["world_model_rules"], [where or level])[
+            "interaction_accuracy"
+        ],
         "seconds": record.seconds,
     }
 
@@ -59,14 +72,20 @@ def summary(mode: str, level: str, rows: list[dict[str, Any]]) -> dict[str, Any]
     return {
         "mode": mode,
         "level": level,
-        "solved": f"{len(done)}/{len(rows)}",
+        "solved": _solved(len(done), len(rows)),
         "steps/opt": med("steps/opt", done),
         "tests": med("tests", rows),
         "precision": med("precision", rows),
         "recall": med("recall", rows),
+        "prediction": med("prediction", rows),
         "seconds": med("seconds", rows),
         "max seconds": max(r["seconds"] for r in rows),
     }
+
+
+def _solved(k: int, n: int) -> str:
+    rate = wilson(k, n)
+    return f"{k}/{n} [{rate.low:.0%}, {rate.high:.0%}]"
 
 
 def small_levels(n: int) -> list[Any]:
@@ -124,20 +143,23 @@ def main() -> None:
         rows = []
         for level in small_levels(args.small):
             record = ExplorerAgent(strategy=args.strategy).run(level, seed=0)
-            rows.append(row("small", level.name, record, optimal_steps(level, 0)))
+            rows.append(row("small", level.name, record, optimal_steps(level, 0), level))
         raw += rows
         lines.append(summary("small", f"{len(rows)} rooms", rows))
     if args.generated:
+        pooled: list[dict[str, Any]] = []
         for folder in sorted(GENERATED.glob("test-*")):
             rows = []
-            for i in range(args.generated):
+            for i in range(min(args.generated, len(list(folder.glob("*.level"))))):
                 name = f"generated:{folder.name}/{i:03d}"
                 record = ExplorerAgent(strategy=args.strategy).run(name, seed=0)
                 rows.append(row("generated", name, record, optimal_steps(name, 0)))
             raw += rows
+            pooled += rows
             lines.append(summary("generated", folder.name, rows))
-    header = ("mode", "level", "solved", "steps/opt", "tests", "precision", "recall", "seconds",
-              "max seconds")  # fmt: skip
+        lines.append(summary("generated", "every set", pooled))
+    header = ("mode", "level", "solved", "steps/opt", "tests", "precision", "recall", "prediction",
+              "seconds", "max seconds")  # fmt: skip
     print(f"strategy {args.strategy}, seeds 0-{args.seeds - 1}")
     print(" | ".join(header))
     for r in lines:
