@@ -34,19 +34,24 @@ _LOOP = {"env_steps": 300, "llm_calls": 6, "chunk": 4, "max_tokens": 96, "retrie
 #: The embedded model's calls may take minutes on a loaded machine: 30 min before a timeout.
 _GEMMA = {**_LOOP, "backend_options": {"n_threads": 1}, "timeout_s": 1800}
 #: ``*-choices`` rows use the ``choices`` menu (a chunk of up to 4 choices per reply); the others
-#: the default ``skills`` interface (a chunk of up to 4 skills). ``first-choice`` always takes
-#: option 1 (the menu's top-ranked option): the yardstick for a model that only repeats "1".
+#: the default ``skills`` interface (a chunk of up to 4 skills). Two scripted planners are the
+#: yardsticks of a model that does not choose: ``first-choice`` always takes option 1 (the menu's
+#: top-ranked option), ``count-choices`` always replies options 1, 2, 3, 4 in that order (what the
+#: untrained Gemma 3 270M replies under ``choices``).
 _CHOICES = {"actions": "choices"}
+#: Scripted planner name -> the choices it always replies.
+_SCRIPTED_CHOICES: dict[str, list[int]] = {"first-choice": [1], "count-choices": [1, 2, 3, 4]}
 
 
-def _first_option(messages: Any, schema: Any) -> dict[str, Any]:
-    return {"reasoning": "", "hypotheses": [], "choices": [1]}
-
-
-def _first_choice_backend() -> Any:
+def _scripted_choice_backend(name: str) -> Any:
     from escagent.backends import ScriptedBackend
 
-    return ScriptedBackend(_first_option, model="first-option")
+    picked = _SCRIPTED_CHOICES[name]
+
+    def reply(messages: Any, schema: Any) -> dict[str, Any]:
+        return {"reasoning": "", "hypotheses": [], "choices": list(picked)}
+
+    return ScriptedBackend(reply, model=name)
 
 
 AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -57,6 +62,7 @@ AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
     "feedback-random-planner": ("feedback", {**_LOOP, "backend": "random"}),
     "feedback-random-choices": ("feedback", {**_LOOP, **_CHOICES, "backend": "random"}),
     "feedback-first-choice": ("feedback", {**_LOOP, **_CHOICES, "backend": "first-choice"}),
+    "feedback-count-choices": ("feedback", {**_LOOP, **_CHOICES, "backend": "count-choices"}),
     "feedback-gemma": ("feedback", _GEMMA),
     "feedback-gemma-choices": ("feedback", {**_GEMMA, **_CHOICES}),
     "discovery-random-planner": (
@@ -73,11 +79,11 @@ AGENT_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
 
 
 def agent_for(label: str) -> Any:
-    """A fresh agent for the row ``label`` of :data:`AGENT_ROWS` (``first-choice`` gets its
-    scripted backend here: a backend object cannot sit in the options table)."""
+    """A fresh agent for the row ``label`` of :data:`AGENT_ROWS` (a scripted planner gets its
+    backend here: a backend object cannot sit in the options table)."""
     name, options = AGENT_ROWS[label]
-    if options.get("backend") == "first-choice":
-        options = {**options, "backend": _first_choice_backend()}
+    if options.get("backend") in _SCRIPTED_CHOICES:
+        options = {**options, "backend": _scripted_choice_backend(options["backend"])}
     return make_agent(name, **options)
 
 
