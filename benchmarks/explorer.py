@@ -51,10 +51,10 @@ def row(
         "steps": record.steps,
         "optimal": optimum,
         "steps/opt": ratio,
-        "tests": len(record.extra["tests"]),
-        "precision": record.extra["world_model_precision"],
-        "recall": record.extra["world_model_recall"],
-        "prediction": prediction_summary(record.extra["world_model_rules"], [where or level])[
+        "tests": len(record.tests or []),
+        "precision": record.memory_result.world_model_precision,
+        "recall": record.memory_result.world_model_recall,
+        "prediction": prediction_summary(record.memory_result.world_model_rules, [where or level])[
             "interaction_accuracy"
         ],
         "seconds": record.seconds,

@@ -44,7 +44,7 @@ def main() -> None:
                 started = time.process_time()
                 record = ExplorerAgent(memory_db=db).run(level, seed=0)
                 cpu = time.process_time() - started
-                found = len(record.extra["discoveries"])
+                found = len(record.discoveries or [])
                 print(f"| {level} | {run} | {cpu:.2f} | {record.steps} | {found} | {wasted[0]} |")
 
 

@@ -50,14 +50,14 @@ def test_solves_without_any_llm_from_an_empty_memory(level: str) -> None:
 def test_solves_the_multi_push_levels_from_an_empty_memory(level: str) -> None:
     record = ExplorerAgent().run(level, seed=0)
     assert record.completed, (record.error, record.plan)
-    assert _replay_completes(record) and record.extra["world_model_precision"] == 1.0
+    assert _replay_completes(record) and record.memory_result.world_model_precision == 1.0
     if level == "lvl_12":
         # the key crate's push into the cyan door is out of reach until purple crates are known
         # to move; the order asks again once neither a test nor the goal is left
-        tests = record.extra["tests"]
+        tests = record.tests or []
         assert tests.index("push purple cyan floor") > tests.index("push purple floor floor")
         # one key: absorbed into a crate, it cannot also open the door (one episode shows one)
-        assert set(record.extra["gold_missing"]) == {
+        assert set(record.memory_result.gold_missing) == {
             "push(orange into yellow) -> orange becomes purple, yellow disappears",
             "blocks(cyan)",
             "opens(carrying yellow, cyan)",

@@ -57,7 +57,7 @@ def test_reruns_do_not_spend_searches_on_what_cannot_come_up(tmp_path: Path) -> 
             spent.append(0)
             records.append(make_agent("explorer", memory_db=str(db)).run("lvl_9", seed=0))
     assert all(r.completed for r in records)
-    assert not records[-1].extra["discoveries"]  # the memory is full: nothing new to verify
+    assert not records[-1].discoveries  # the memory is full: nothing new to verify
     # before the proof: 0, 3, 5, 6 (press purple pink, key crate + key, two keys, ... each ~1 s);
     # what is left are pushes of a key crate into the doors, reachable but deeper than the budget
     assert spent[0] == 0 and spent[-1] <= 2 and spent[-1] == spent[-2]
