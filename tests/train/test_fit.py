@@ -117,3 +117,35 @@ def test_ship_copies_the_adapter_with_a_model_card(toy_run, tmp_path: Path) -> N
     assert all(level in card for level in metrics.heldout_levels)
     with pytest.raises(FileNotFoundError, match=r"metrics\.json"):
         ship(tmp_path / "nothing", tmp_path / "x")
+
+
+SHIPPED = Path(__file__).resolve().parents[2] / "escagent" / "data" / "adapters" / "planner"
+
+
+def test_the_shipped_adapter_loads_and_makes_a_valid_choice_on_lvl_1(gemma_base) -> None:
+    """The packaged adapter (``escagent/data/adapters/planner``) on the first planner turn of
+    lvl_1 under the choices interface (the prompt the discovery agent sends)."""
+    import re
+
+    from peft import PeftModel
+
+    from escagent.agents import make_agent
+    from escagent.backends import ScriptedBackend
+
+    model, tokenizer = gemma_base
+    backend = ScriptedBackend([{"choice": 1, "reasoning": ""}])
+    agent = make_agent(
+        "discovery", actions="choices", chunk=1, history=2, backend=backend, llm_calls=1
+    )
+    agent.run("lvl_1", seed=0)
+    messages = backend.calls[0].messages
+    found = re.search(r"Choose by number \(1 to (\d+)\)", messages[-1].content)
+    assert found is not None
+    count = int(found.group(1))
+    card = (SHIPPED / "README.md").read_text()
+    assert "never trained on" in card
+    tuned = PeftModel.from_pretrained(model, str(SHIPPED))
+    try:
+        assert 1 <= choose(tuned, tokenizer, messages, count) <= count
+    finally:
+        tuned.unload()
