@@ -40,7 +40,6 @@ from pathlib import Path
 from typing import Any
 
 from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
-from .packaged_model import EXTRA as EXTRA
 from .packaged_model import INSTALL_HINT, default_model_path
 from .watch import stream_progress
 
