@@ -36,6 +36,7 @@ from escagent import vocab
 from .minigrid_tables import COLOR_TO_IDX, COLORS, OBJECT_TO_IDX
 from .objects import Button, ButtonDoor, Crate, FalseWall, KeyDoor, PlainKey, kind_of, letter_of
 from .objects import object_for_letter as _object_for_letter
+from .wrappers import refuse_stock_wrapper
 
 MISSION = "reach the green goal"
 _EMPTY_CODE = (OBJECT_TO_IDX["empty"], 0, 0)
@@ -113,6 +114,18 @@ class EscGridEnv(MiniGridEnv):
         self._doors: list[tuple[tuple[int, int], ButtonDoor]] = []
         self.goal_pos: tuple[int, int] | None = None
 
+    @property  # type: ignore[override]  # gymnasium declares a plain attribute
+    def observation_space(self) -> spaces.Dict:
+        """The full-grid observation space. Read by one of the stock MiniGrid wrappers that
+        cannot work here (:data:`escagent.env.wrappers.WHY`), it raises
+        :class:`~escagent.env.wrappers.IncompatibleWrapper` naming escagent's variant."""
+        refuse_stock_wrapper()
+        return self._observation_space
+
+    @observation_space.setter
+    def observation_space(self, space: spaces.Dict) -> None:
+        self._observation_space = space
+
     # ------------------------------------------------------------------ state
     def _put(self, x: int, y: int, obj: WorldObj | None) -> None:
         """Set a cell and keep the observation encoding in step with it."""
@@ -155,6 +168,7 @@ class EscGridEnv(MiniGridEnv):
     def reset(  # type: ignore[override]  # MiniGrid annotates with an unbound TypeVar
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
+        refuse_stock_wrapper()  # a stock wrapper that cannot work here, behind other wrappers
         obs, info = super().reset(seed=seed, options=options)
         info["events"] = []
         return obs, info

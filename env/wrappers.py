@@ -1,4 +1,4 @@
-"""MiniGrid's observation wrappers that cannot work on EscGridEnv, as EscGridEnv variants.
+"""MiniGrid's observation wrappers that cannot work on EscGridEnv: a clear refusal, and variants.
 
 MiniGrid's wrappers size and fill their observations from MiniGrid's global tables
 (``OBJECT_TO_IDX``, ``COLOR_TO_IDX``), which EscGridEnv leaves untouched (importing escagent must
@@ -15,14 +15,24 @@ arguments and observations, built from EscGridEnv's extended tables
 
 Every other wrapper in ``minigrid.wrappers`` works on EscGridEnv as it is (:data:`STOCK_WORKS`,
 tested). :func:`alternative` names the variant of a stock wrapper.
+
+The three stock ones refuse EscGridEnv when they are built (:class:`IncompatibleWrapper`, naming
+the variant) instead of failing later with their own ``IndexError``/``KeyError``, or, worse,
+returning a wrong encoding: EscGridEnv's ``observation_space`` and ``reset`` call
+:func:`refuse_stock_wrapper`, which looks at who is asking (the stock wrapper's ``__init__``
+sizing its observations, or its ``reset`` when other wrappers sit in between). A module-level
+table cannot be redirected per environment without patching MiniGrid for everyone, so the
+refusal is the environment's, and MiniGrid itself is left exactly as it is.
 """
 
 from __future__ import annotations
 
+import sys
+from types import FrameType
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
+from gymnasium import ObservationWrapper, spaces
 from minigrid import wrappers as stock
 
 from .minigrid_tables import COLOR_TO_IDX, OBJECT_TO_IDX, STATE_TO_IDX
@@ -107,6 +117,59 @@ class SymbolicObsWrapper(stock.SymbolicObsWrapper):
         xs, ys = np.mgrid[: env.width, : env.height]
         dtype = _image_space(self.observation_space).dtype
         return {**obs, "image": np.stack([xs, ys, types], axis=-1).astype(dtype)}
+
+
+#: Stock wrapper name -> why it cannot work on EscGridEnv.
+WHY: dict[str, str] = {
+    "OneHotPartialObsWrapper": (
+        "it sizes and fills its one-hot channels from MiniGrid's global tables (11 object types, "
+        "6 colours, 3 states), which have no codes for EscGridEnv's crates, buttons, key doors, "
+        "false walls and their colours"
+    ),
+    "RGBImgPartialObsWrapper": (
+        "it sizes its picture from the observation, which on EscGridEnv is the whole grid, "
+        "while it draws the agent's 7x7 view (every observation would be outside its space)"
+    ),
+    "SymbolicObsWrapper": (
+        "it looks object types up in MiniGrid's global table, which has no crates, buttons, "
+        "key doors or false walls"
+    ),
+}
+
+
+class IncompatibleWrapper(TypeError):
+    """A stock MiniGrid wrapper that cannot work on EscGridEnv was put around one."""
+
+
+#: The refused stock wrappers.
+_REFUSED: frozenset[type[Any]] = frozenset(getattr(stock, name) for name in WHY)
+#: Code that reads the environment on behalf of a wrapper: each refused one's ``__init__`` (it
+#: sizes its space from the environment's) and the ``reset`` every observation wrapper inherits.
+_ASKING: frozenset[Any] = frozenset(
+    {cls.__init__.__code__ for cls in _REFUSED} | {ObservationWrapper.reset.__code__}
+)
+#: How many frames up from EscGridEnv a refused wrapper may be (each wrapper in between, such
+#: as those ``gymnasium.make`` adds, forwards the call in a frame or two).
+_SEARCH_DEPTH = 24
+
+
+def refuse_stock_wrapper() -> None:
+    """Raise :class:`IncompatibleWrapper` when a stock wrapper in :data:`WHY` is what asks
+    EscGridEnv (exactly that class: the variants here, which derive from it, pass). Costs a walk
+    over a few frames, and reads no frame's locals unless its code is in :data:`_ASKING`."""
+    frame: FrameType | None = sys._getframe(2)
+    for _ in range(_SEARCH_DEPTH):
+        if frame is None:
+            return
+        cls = type(frame.f_locals.get("self")) if frame.f_code in _ASKING else None
+        if cls is not None and cls in _REFUSED:
+            name = cls.__name__
+            raise IncompatibleWrapper(
+                f"minigrid.wrappers.{name} cannot wrap EscGridEnv: {WHY[name]}. Use "
+                f"escagent.env.wrappers.{name} instead (same arguments; "
+                f"from escagent.env.wrappers import {name})"
+            )
+        frame = frame.f_back
 
 
 #: Stock wrapper name -> the EscGridEnv variant to use instead.

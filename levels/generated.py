@@ -11,11 +11,12 @@ set's ``manifest.json`` records the generator command that made it (see
 
 from __future__ import annotations
 
-import importlib
 import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from escagent.importpath import import_object
 
 from .loader import BUILTIN_DIR, GENERATED_PREFIX, SUFFIX, Level, LevelError, parse_level
 
@@ -92,8 +93,7 @@ def load_generated(ref: str) -> Level:
     draw ``generated:<mechanics>@<WxH>/<seed>`` (see :mod:`.drawn`)."""
     body = ref.removeprefix(GENERATED_PREFIX)
     if "@" in body:
-        module, _, function = DRAW_LOADER.partition(":")
-        load_drawn: Callable[[str], Level] = getattr(importlib.import_module(module), function)
+        load_drawn: Callable[[str], Level] = import_object(DRAW_LOADER)
         return load_drawn(ref)
     name, sep, index = body.partition("/")
     folder = _set_folder(name, ref)

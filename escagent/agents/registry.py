@@ -9,12 +9,13 @@ them. Factories are imported only when resolved, so listing agents never loads a
 from __future__ import annotations
 
 import difflib
-import importlib
 import inspect
 import re
 import typing
 from dataclasses import dataclass
 from typing import Any
+
+from escagent.importpath import ImportPathError, import_object
 
 #: name -> "module:factory". A factory takes keyword options and returns an agent
 #: (:class:`escagent.agents.base.Agent`).
@@ -50,11 +51,10 @@ def resolve(name: str, *, allow_import: bool = False) -> Any:
         guess = nearest(name, AGENTS)
         hint = f" (did you mean {guess!r}?)" if guess else ""
         raise UnknownAgent(f"unknown agent {name!r}{hint}; known: {', '.join(sorted(AGENTS))}")
-    module_name, _, attr = target.partition(":")
     try:
-        return getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError) as err:
-        raise UnknownAgent(f"agent {name!r}: cannot import {target} ({err})") from None
+        return import_object(target)
+    except ImportPathError as err:
+        raise UnknownAgent(f"agent {name!r}: {err}") from None
 
 
 @dataclass(frozen=True)

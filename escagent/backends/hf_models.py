@@ -21,11 +21,23 @@ from typing import Any
 
 from .base import BackendUnavailable
 
+#: The optional extra holding torch, transformers, peft, gguf and safetensors: the transformers
+#: backend's and ``escagent train``'s dependencies.
 EXTRA = "train"
-INSTALL_HINT = (
-    f"the transformers backend needs the optional extra '{EXTRA}' (torch, transformers, peft, "
-    f"gguf): .venv/bin/pip install -e '.[{EXTRA}]' or pip install 'escagent[{EXTRA}]'"
-)
+#: The modules of :data:`EXTRA`.
+EXTRA_MODULES = ("torch", "transformers", "peft", "gguf", "safetensors")
+
+
+def install_hint(who: str) -> str:
+    """How to install the ``train`` extra, for a message saying that ``who`` needs it (the one
+    wording of the backend's and the training commands' errors)."""
+    return (
+        f"{who} needs the optional extra '{EXTRA}' ({', '.join(EXTRA_MODULES)}): "
+        f".venv/bin/pip install -e '.[{EXTRA}]' (or pip install 'escagent[{EXTRA}]')"
+    )
+
+
+INSTALL_HINT = install_hint("the transformers backend")
 
 
 @dataclass(frozen=True)

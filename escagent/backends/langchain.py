@@ -36,10 +36,11 @@ Unreachable servers, rejected credentials and unknown models raise
 
 from __future__ import annotations
 
-import importlib
 import json
 from collections.abc import Callable, Mapping
 from typing import Any, Literal
+
+from escagent.importpath import ImportPathError, import_object
 
 from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
 from .deadline import call_within
@@ -67,22 +68,14 @@ SAMPLING_FIELDS: dict[str, tuple[str, ...]] = {
 
 def load_chat_model(target: str, kwargs: Mapping[str, Any] | None = None) -> Any:
     """Build ``module:ClassName(**kwargs)``; a missing package or bad path -> BackendUnavailable."""
-    module_name, sep, attr = target.partition(":")
-    if not sep or not module_name or not attr:
-        raise BackendUnavailable(
-            f"chat model {target!r} is not an import path of the form 'package.module:ClassName' "
-            "(e.g. 'langchain_openai:ChatOpenAI')"
-        )
     try:
-        module = importlib.import_module(module_name)
-    except ImportError as err:
-        dist = module_name.split(".")[0].replace("_", "-")
-        raise BackendUnavailable(
-            f"cannot import {module_name!r} ({err}); install it: .venv/bin/pip install {dist}"
-        ) from None
-    factory = getattr(module, attr, None)
-    if factory is None:
-        raise BackendUnavailable(f"{module_name!r} has no attribute {attr!r}")
+        factory = import_object(target)
+    except ImportPathError as err:
+        hint = ""
+        if err.missing_module is not None:
+            dist = err.missing_module.split(".")[0].replace("_", "-")
+            hint = f"; install it: .venv/bin/pip install {dist}"
+        raise BackendUnavailable(f"chat model: {err}{hint}") from None
     try:
         chat_model = factory(**dict(kwargs or {}))
     except Exception as err:  # pydantic validation of the provider's settings, missing API key...

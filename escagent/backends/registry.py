@@ -17,10 +17,11 @@ module level) that ``escagent backends list`` uses to say whether it works here.
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from importlib import metadata
 from typing import Any
+
+from escagent.importpath import ImportPathError, import_object, split_path
 
 from .base import Backend
 
@@ -72,12 +73,9 @@ def discover() -> dict[str, BackendInfo]:
 
 
 def _resolve(target: str) -> tuple[Any, Any]:
-    module_name, _, attr = target.partition(":")
-    module = importlib.import_module(module_name)
-    obj: Any = module
-    for part in attr.split(".") if attr else ():
-        obj = getattr(obj, part)
-    return module, obj
+    """(module, object) of a backend's import path (:class:`ImportPathError` if it fails)."""
+    obj = import_object(target, require_attr=False)
+    return import_object(split_path(target)[0], require_attr=False), obj
 
 
 def _info(name: str) -> BackendInfo:
@@ -120,6 +118,8 @@ def check_backend(name: str, **options: Any) -> tuple[bool, str]:
         return False, str(err)
     try:
         module, factory = _resolve(info.target)
+    except ImportPathError as err:
+        return False, str(err)
     except Exception as err:  # a broken plugin must not break the listing
         return False, f"cannot import {info.target}: {type(err).__name__}: {err}"
     check = getattr(factory, "availability", None) or getattr(module, "availability", None)

@@ -18,12 +18,13 @@ returns an interrupted result. The workers' own output (llama.cpp's log lines, p
 
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
+
+from escagent.importpath import import_object
 
 from .config import ExperimentConfig
 from .dispatch import CostGuard, Dispatcher, Job, episode_cost, prices
@@ -101,8 +102,7 @@ def make_engine(
     """The engine registered as ``name`` (``ValueError`` lists the known ones)."""
     if name not in ENGINES:
         raise ValueError(f"unknown engine {name!r}; known: {', '.join(ENGINES)}")
-    module_name, _, attr = ENGINES[name].partition(":")
-    factory = getattr(importlib.import_module(module_name), attr)
+    factory = import_object(ENGINES[name])
     engine: Engine = factory(config=config, db_path=db_path, workers=workers, address=address)
     return engine
 

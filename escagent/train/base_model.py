@@ -15,10 +15,11 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from escagent.backends.hf_models import EXTRA_MODULES, install_hint
+
 CACHE_ENV = "ESCAGENT_TRAIN_CACHE"
-EXTRA = "train"
 #: What ``escagent train fit`` imports; each a module of the ``train`` extra (or of ``rl``).
-REQUIRED = ("torch", "transformers", "peft", "gguf", "safetensors")
+REQUIRED = EXTRA_MODULES
 
 
 class TrainUnavailable(RuntimeError):
@@ -29,10 +30,7 @@ def require_train() -> None:
     """Raise :class:`TrainUnavailable` naming the extra when a training dependency is missing."""
     missing = [name for name in REQUIRED if importlib.util.find_spec(name) is None]
     if missing:
-        raise TrainUnavailable(
-            f"training needs the optional extra '{EXTRA}' (missing: {', '.join(missing)}): "
-            f".venv/bin/pip install -e '.[{EXTRA}]' (or pip install 'escagent[{EXTRA}]')"
-        )
+        raise TrainUnavailable(f"{install_hint('training')}; missing here: {', '.join(missing)}")
 
 
 def default_cache() -> Path:

@@ -105,7 +105,7 @@ def test_entry_point_plugin(plugin: Path) -> None:
     with pytest.raises(TypeError, match="not a Backend"):
         make_backend("broken")
     usable, reason = check_backend("missing")
-    assert not usable and "cannot import escagent_no_such_module:Thing" in reason
+    assert not usable and "cannot import 'escagent_no_such_module:Thing'" in reason
 
 
 def test_cli_table(plugin: Path) -> None:

@@ -1,7 +1,7 @@
 """Importing escagent leaves MiniGrid alone: every stock MiniGrid environment has the same
 observation space under every MiniGrid wrapper before and after (it widened MiniGrid's global
-tables: 20 -> 29 one-hot channels); every MiniGrid wrapper works on EscGridEnv, or its
-``escagent.env.wrappers`` variant does."""
+tables: 20 -> 29 one-hot channels); every MiniGrid wrapper works on EscGridEnv, or refuses it
+when built, naming its ``escagent.env.wrappers`` variant, which works."""
 
 from __future__ import annotations
 
@@ -13,10 +13,11 @@ from typing import Any
 
 import gymnasium
 import pytest
-from escagent.env import make
+from escagent.env import EscGridEnv, make
 from escagent.env import wrappers as escwrappers
 from escagent.env.minigrid_tables import COLOR_TO_IDX, OBJECT_TO_IDX
 from minigrid import wrappers
+from minigrid.minigrid_env import MiniGridEnv
 
 #: Runs in a fresh interpreter: spaces of every stock env under every wrapper, before and after
 #: importing escagent and playing an EscGridEnv episode.
@@ -105,13 +106,45 @@ def test_stock_wrapper_runs_on_escgrid(name: str) -> None:
     _play(STOCK[name](make("lvl_12", render_mode="rgb_array"), **REQUIRED.get(name, {})))
 
 
+def _stock_failure(name: str) -> BaseException:
+    """What the stock wrapper does on EscGridEnv once the refusal is out of the way: the reason
+    the refusal and the variant exist (patched on the one wrapper object, MiniGrid untouched)."""
+    env = make("lvl_12", render_mode="rgb_array")
+    wrapper = STOCK[name].__new__(STOCK[name])
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(EscGridEnv, "observation_space", property(lambda e: e._observation_space))
+        patch.setattr(EscGridEnv, "reset", MiniGridEnv.reset)
+        STOCK[name].__init__(wrapper, env)
+        with pytest.raises((IndexError, KeyError, AssertionError)) as failed:
+            _play(wrapper)
+    return failed.value
+
+
 @pytest.mark.parametrize("name", sorted(escwrappers.ALTERNATIVES))
-def test_escagent_variant_runs_where_the_stock_wrapper_cannot(name: str) -> None:
-    with pytest.raises((IndexError, KeyError, AssertionError)):
-        _play(STOCK[name](make("lvl_12", render_mode="rgb_array")))  # why the variant exists
+def test_stock_wrapper_refuses_escgrid_naming_the_variant_that_works(name: str) -> None:
+    for env in (make("lvl_12", render_mode="rgb_array"), gymnasium.make("EscGrid-lvl_12-v0")):
+        with pytest.raises(escwrappers.IncompatibleWrapper) as refused:
+            STOCK[name](env)
+        message = str(refused.value)
+        assert f"minigrid.wrappers.{name} cannot wrap EscGridEnv" in message
+        assert f"from escagent.env.wrappers import {name}" in message
+        assert escwrappers.WHY[name] in message
+    _stock_failure(name)  # without the refusal, its own error (or an observation off its space)
     variant = escwrappers.alternative(STOCK[name])
     assert variant is not None and variant.__name__ == name
     _play(variant(make("lvl_12", render_mode="rgb_array")))
+    _play(variant(gymnasium.make("EscGrid-lvl_12-v0")))
+
+
+@pytest.mark.parametrize("name", sorted(escwrappers.ALTERNATIVES))
+def test_stock_wrapper_behind_another_wrapper_refuses_at_reset(name: str) -> None:
+    env = STOCK[name](wrappers.ViewSizeWrapper(make("lvl_12"), agent_view_size=5))
+    with pytest.raises(escwrappers.IncompatibleWrapper, match=f"escagent.env.wrappers.{name}"):
+        env.reset(seed=0)
+    variant = escwrappers.alternative(name)
+    assert variant is not None
+    if name == "OneHotPartialObsWrapper":  # encodes the 5x5 view it is given
+        _play(variant(wrappers.ViewSizeWrapper(make("lvl_12"), agent_view_size=5)))
 
 
 def test_one_hot_variant_decodes_back_to_the_observation() -> None:
