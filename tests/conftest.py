@@ -13,6 +13,13 @@ from tests import reference as vendored
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(autouse=True)
+def _no_user_memory_db(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Agents without a memory_db use $ESCAGENT_MEMORY_DB when it is set: no test may read or
+    write the developer's file (tests that want the variable set it themselves)."""
+    monkeypatch.delenv("ESCAGENT_MEMORY_DB", raising=False)
+
+
 @pytest.fixture(scope="session")
 def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder holding the thesis' reference files, unpacked from the vendored copy."""

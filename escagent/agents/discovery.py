@@ -107,8 +107,9 @@ class DiscoveryOptions(LoopOptions):
 
     memory_db: str | None = Field(
         None,
-        description="the SQLite file, ``global`` (the user's shared memory), or none (default): "
-        "a private in-memory database this agent object carries across its episodes.",
+        description="the SQLite file, ``global`` (the user's shared memory), ``:memory:`` (a "
+        "private in-memory database this agent object carries across its episodes), or none "
+        "(default): $ESCAGENT_MEMORY_DB if set, else that private one.",
     )
     memory: str = Field("default", description="the named memory (namespace) to read and write.")
     start_from: str | None = Field(

@@ -40,8 +40,9 @@ class ExplorerAgent(EpisodeAgent):
     Args:
         max_steps: step budget (default: the level's).
         memory_db: memory database to read and write: a file, ``"global"`` (the user's shared
-            one), or None (default): a private in-memory one this agent object carries across
-            its episodes (see :mod:`escagent.agents.memory_place`).
+            one), ``":memory:"`` (a private in-memory one this agent object carries across its
+            episodes), or None (default): $ESCAGENT_MEMORY_DB if set, else that private one
+            (see :mod:`escagent.agents.memory_place`).
         memory: the named memory (namespace) in that database.
         start_from: ``NAME`` or ``NAME@VERSION``: when ``memory`` is still empty, start it from
             that memory's world model (now, or as it was at that version).

@@ -35,8 +35,9 @@ def curriculum(
     ),
     memory_db: Path | None = typer.Option(
         None,
-        help="The SQLite memory file; 'global' for the user's shared memory (default: a private "
-        "in-memory one, carried across the levels of this command and lost at exit).",
+        help="The SQLite memory file; 'global' for the user's shared memory; ':memory:' for a "
+        "private in-memory one, carried across the levels of this command and lost at exit "
+        "(default: $ESCAGENT_MEMORY_DB if set, else that private one).",
     ),
     memory: str = typer.Option("curriculum", help="The named memory carried across levels."),
     seed: int = typer.Option(0, help="Reset seed of every level."),

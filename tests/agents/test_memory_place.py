@@ -1,6 +1,7 @@
-"""One memory rule for every agent: without memory_db a private in-memory memory carried across
-the agent object's episodes, never the user's global file; "global" only when asked; every run
-says where its memory lives."""
+"""One memory rule for every agent and command: without memory_db, $ESCAGENT_MEMORY_DB when set
+(the user asking, as for the memory commands), else a private in-memory memory carried across the
+agent object's episodes, never the user's global file; "global" only when asked; every run says
+where its memory lives."""
 
 from __future__ import annotations
 
@@ -18,10 +19,11 @@ from escagent.cli import app
 
 @pytest.fixture
 def global_db(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """The user's global memory, redirected into tmp_path (never the real data folder)."""
-    path = tmp_path / "global" / "memory.db"
-    monkeypatch.setenv("ESCAGENT_MEMORY_DB", str(path))
-    return path
+    """The user's global memory in the user data folder, redirected into tmp_path (never the real
+    data folder), with no $ESCAGENT_MEMORY_DB."""
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    monkeypatch.delenv("ESCAGENT_MEMORY_DB", raising=False)
+    return tmp_path / "data" / "escagent" / "memory.db"
 
 
 def test_places_and_their_descriptions(global_db: Path, tmp_path: Path) -> None:
@@ -88,4 +90,48 @@ def test_every_cli_run_says_where_its_memory_lives(global_db: Path, tmp_path: Pa
     )
     assert result.exit_code == 0, result.output
     assert result.stderr.count(f"memory 'curriculum': {db}") == 2  # once per level
+    assert not global_db.exists()
+
+
+@pytest.mark.parametrize("agent", ["explorer", "discovery"])
+def test_the_environment_variable_is_asking_for_that_file(
+    global_db: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, agent: str
+) -> None:
+    """Setting $ESCAGENT_MEMORY_DB switches every agent off its private memory, as it does for
+    the memory commands; ``:memory:`` still asks for a private one."""
+    chosen = tmp_path / "chosen.db"
+    monkeypatch.setenv("ESCAGENT_MEMORY_DB", str(chosen))
+    options = {"backend": "random", "llm_calls": 2} if agent == "discovery" else {}
+    instance = make_agent(agent, memory="m", **options)
+    assert instance.place.path == chosen
+    assert instance.place.describe("m") == (
+        f"memory 'm': {chosen} (from $ESCAGENT_MEMORY_DB; --memory-db :memory: for a private one)"
+    )
+    record = instance.run("lvl_1", seed=0)
+    assert record.memory_result.memory_db == str(chosen)
+    assert chosen.is_file() and "m" in MemoryStore(chosen).memories()
+    private = make_agent(agent, memory_db=":memory:", **options)
+    assert private.place.path is None
+    assert private.run("lvl_1", seed=0).memory_result.memory_db == ":memory:"
+    assert not global_db.exists()
+
+
+def test_the_commands_follow_the_environment_variable_and_say_so(
+    global_db: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    chosen = tmp_path / "chosen.db"
+    monkeypatch.setenv("ESCAGENT_MEMORY_DB", str(chosen))
+    runner = CliRunner()
+    args = ["--agent", "explorer", "--level", "lvl_3"]
+    result = runner.invoke(app, ["curriculum", *args])
+    assert result.exit_code == 0, result.output
+    assert result.stderr.count(f"memory 'curriculum': {chosen} (from $ESCAGENT_MEMORY_DB") == 1
+    learned = MemoryStore(chosen).memories()
+    assert learned == ["curriculum"]
+    shown = runner.invoke(app, ["memory", "show", "-m", "curriculum", "--format", "json"])
+    assert shown.exit_code == 0, shown.output  # the memory commands read the same file
+    result = runner.invoke(app, ["run", *args, "--no-png", "--memory-db", ":memory:"])
+    assert result.exit_code == 0, result.output
+    assert "memory 'default': private, in this process only" in result.stderr
+    assert MemoryStore(chosen).memories() == ["curriculum"]
     assert not global_db.exists()
