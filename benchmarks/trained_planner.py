@@ -12,6 +12,13 @@ planner, the LLM-free explorer and the oracle. Per row: solved with a 95% Wilson
 seconds per planner decision (LLM-call latency), and McNemar's exact test of each row against the
 random-choice planner on the same (level, seed) pairs, plus the trained planner's single-shot vs
 feedback and discovery (world model) vs feedback contrasts.
+
+Every row but the random-choice planner is deterministic on a level without a random goal (the
+thesis' levels): greedy decoding, LLM-free experts. With ``--replay`` (the default) such a row
+runs the first two seeds of each level and, when the two episodes took the same actions, counts
+that outcome for the level's remaining seeds instead of playing them again (printed as
+"replayed"); when they differ, every seed is played. Pairs with the random-choice planner stay
+per seed.
 """
 
 from __future__ import annotations
@@ -81,6 +88,10 @@ def main() -> None:
     parser.add_argument("--rows", default="", help="comma-separated rows (default: all)")
     parser.add_argument("--records", default="", help="append every episode record (JSONL)")
     parser.add_argument("--json", default="", help="write the summary here")
+    parser.add_argument(
+        "--no-replay", dest="replay", action="store_false",
+        help="play every seed of deterministic rows too",
+    )  # fmt: skip
     args = parser.parse_args()
     table = rows(args.adapter)
     chosen = [r for r in args.rows.split(",") if r] or list(table)
@@ -92,23 +103,37 @@ def main() -> None:
     outcomes: dict[str, dict[tuple[str, int], bool]] = {r: {} for r in chosen}
     latencies: dict[str, list[float]] = {r: [] for r in chosen}
     wall: dict[str, float] = dict.fromkeys(chosen, 0.0)
+    replayed: dict[str, int] = dict.fromkeys(chosen, 0)
     for level in levels:
-        for seed in seeds:
+        first: dict[str, tuple[list[int], bool]] = {}
+        for n, seed in enumerate(seeds):
             for label in chosen:
+                same = first.get(label)
+                if args.replay and label != FLOOR and n >= 2 and same is not None:
+                    outcomes[label][(level, seed)] = same[1]
+                    replayed[label] += 1
+                    continue
                 name, options = table[label]
                 started = time.perf_counter()
                 record = make_agent(name, **options).run(level, seed=seed)
                 wall[label] += time.perf_counter() - started
                 outcomes[label][(level, seed)] = bool(record.completed)
                 latencies[label] += decision_seconds(record)
+                if n == 0:
+                    first[label] = (list(record.actions), bool(record.completed))
+                elif n == 1 and first.get(label, ([], False))[0] != list(record.actions):
+                    first.pop(label, None)  # not deterministic here: play every seed
                 if args.records:
                     with open(args.records, "a", encoding="utf-8") as handle:
                         row = {"row": label, **record.model_dump(mode="json")}
                         handle.write(json.dumps(row) + "\n")
             print(f"# {level} seed {seed} done", flush=True)
     summary: dict[str, Any] = {"levels": levels, "seeds": list(seeds), "rows": {}}
-    print("| row | solved | 95% Wilson | s/decision (median) | vs random-choices (McNemar p) |")
-    print("|---|---|---|---|---|")
+    print(
+        "| row | solved | 95% Wilson | s/decision (median) | vs random-choices (McNemar p) "
+        "| replayed |"
+    )
+    print("|---|---|---|---|---|---|")
     for label in chosen:
         won = sum(outcomes[label].values())
         total = len(outcomes[label])
@@ -121,7 +146,7 @@ def main() -> None:
         per_text = f"{per:.2f}" if per is not None else "-"
         print(
             f"| {label} | {won}/{total} | [{rate.low:.0%}, {rate.high:.0%}] | {per_text} "
-            f"| {versus} |"
+            f"| {versus} | {replayed[label]} |"
         )
         summary["rows"][label] = {
             "solved": won,
@@ -129,6 +154,7 @@ def main() -> None:
             "wilson": [rate.low, rate.high],
             "seconds_per_decision": per,
             "seconds": wall[label],
+            "replayed": replayed[label],
         }
     for a, b in CONTRASTS:
         if a in outcomes and b in outcomes:

@@ -29,6 +29,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "view",
     "train",
     "train_fit",
+    "train_iterate",
 )
 
 app = typer.Typer(

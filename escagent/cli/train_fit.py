@@ -33,6 +33,19 @@ def fit(
     max_tokens: int = typer.Option(1400, "--max-tokens", min=16, help="Longest example kept."),
     max_examples: int | None = typer.Option(None, "--max-examples", min=1),
     threads: int = typer.Option(2, "--threads", min=1, help="torch threads."),
+    conditions: str = typer.Option(
+        "", "--conditions", help="Only examples of these data conditions (comma-separated)."
+    ),
+    choice_weight: float = typer.Option(
+        1.0, "--choice-weight", min=0.0, help="Loss weight of the chosen number's tokens."
+    ),
+    balance: float = typer.Option(
+        0.0,
+        "--balance",
+        min=0.0,
+        max=1.0,
+        help="Weight examples by (count of their chosen number) ** -BALANCE (1: balanced).",
+    ),
     cache: Path | None = typer.Option(
         None, "--cache", help="Folder of the dequantised base model (default: user cache)."
     ),
@@ -70,6 +83,9 @@ def fit(
             max_tokens=max_tokens,
             max_examples=max_examples,
             threads=threads,
+            choice_weight=choice_weight,
+            balance=balance,
+            conditions=tuple(c.strip() for c in conditions.split(",") if c.strip()),
         )
     except ValidationError as err:
         typer.echo(f"bad settings: {err}", err=True)

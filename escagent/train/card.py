@@ -50,7 +50,10 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"({metrics['trainable_parameters']} trainable parameters)",
         f"- {metrics['steps']} AdamW steps of {config['batch']} examples (grouped by length), "
         f"lr {config['lr']} with {config['warmup']} warm-up steps, seed {config['seed']}; loss on "
-        "the reply tokens only",
+        f"the reply tokens only, the chosen number's tokens weighted "
+        f"{config.get('choice_weight', 1.0)}x, examples weighted by (count of their chosen "
+        f"number) ** -{config.get('balance', 0.0)}",
+        f"- data conditions trained on: {', '.join(config.get('conditions') or ()) or 'all'}",
         f"- {metrics['train_examples']} training examples; {metrics['seconds'] / 60:.0f} minutes "
         f"on {config['threads']} threads of the shared 2-core machine",
         "",
@@ -64,16 +67,34 @@ def card_text(metrics: dict[str, Any]) -> str:
         "| --- | --- | --- |",
         f"| reply-token loss | {num(metrics['heldout_loss_before'])} | "
         f"{num(metrics['heldout_loss_after'])} |",
-        f"| expert's first choice digit is the top one (teacher forced) | "
+        f"| the expert's number is the greedy choice (teacher forced) | "
         f"{num(metrics['heldout_choice_accuracy_before'], 2)} | "
         f"{num(metrics['heldout_choice_accuracy_after'], 2)} |",
+        f"| it picks option 1 | {num(metrics.get('heldout_picks_one_before'), 2)} | "
+        f"{num(metrics.get('heldout_picks_one_after'), 2)} |",
         "",
+        *_baseline_lines(metrics.get("heldout_baselines") or {}),
         f"Last training-batch loss: {num(metrics['train_loss_last'])}. These are imitation",
         "numbers on a handful of held-out decisions, not task success: the closed-loop",
         "measurement is `benchmarks/trained_planner.py`.",
         "",
     ]
     return "\n".join(lines)
+
+
+def _baseline_lines(base: dict[str, float]) -> list[str]:
+    """The choosers that do not read the prompt, on the same held-out decisions."""
+    if not base:
+        return []
+    return [
+        "Choice accuracy of answers that ignore the prompt, on the same held-out decisions: "
+        f"always option 1 {base['always_1']:.2f}; always the training data's most frequent "
+        f"number ({base['train_majority_number']:.0f}) {base['train_majority']:.2f}; the "
+        f"held-out decisions' own most frequent number {base['heldout_majority']:.2f}; a "
+        f"uniform random choice {base['uniform_random']:.2f} (expected). Accuracy is the "
+        "number grammar-constrained greedy decoding writes, teacher forced.",
+        "",
+    ]
 
 
 def ship(run: Path, to: Path) -> Path:

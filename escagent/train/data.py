@@ -126,6 +126,23 @@ def check_levels(levels: Sequence[Level]) -> None:
             raise DataError(f"level {level.name} is the test level {tests[sig]}: not training data")
 
 
+def level_records(levels: Sequence[Level]) -> list[TrainLevel]:
+    """The manifest's record of each level: name, layout signature, mechanics, size, text."""
+    from escagent.levels.generate import signature
+
+    return [
+        TrainLevel(
+            name=lv.name,
+            signature=signature(lv.grid),
+            mechanics=[m.value for m in lv.discoveries],
+            size=f"{lv.width}x{lv.height}",
+            optimal_steps=lv.optimal_steps,
+            text=lv.to_text(),
+        )
+        for lv in levels
+    ]
+
+
 def episodes(
     levels: Sequence[Level], conditions: Sequence[str], histories: Sequence[int]
 ) -> Iterator[tuple[Level, str, int, int]]:
@@ -202,7 +219,6 @@ def collect(
 ) -> tuple[TrainManifest, list[TrainExample]]:
     """Generate the training levels, play every episode, keep the trusted successes."""
     from escagent import __version__
-    from escagent.levels.generate import signature
 
     if not histories or min(histories) < 1:
         raise DataError("histories must be positive turn counts, e.g. 1,2,3")
@@ -226,17 +242,7 @@ def collect(
         },
         conditions={c: parse_condition(c)[1].expert for c in conditions},
         histories=list(histories),
-        levels=[
-            TrainLevel(
-                name=lv.name,
-                signature=signature(lv.grid),
-                mechanics=[m.value for m in lv.discoveries],
-                size=f"{lv.width}x{lv.height}",
-                optimal_steps=lv.optimal_steps,
-                text=lv.to_text(),
-            )
-            for lv in levels
-        ],
+        levels=level_records(levels),
     )
     examples: list[TrainExample] = []
     dropped: Counter[str] = Counter()

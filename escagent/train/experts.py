@@ -24,7 +24,7 @@ from escagent.env import EscGridEnv
 from escagent.memory import Memory
 from escagent.memory.knowledge import Knowledge
 from escagent.memory.percept import snapshot as percept
-from escagent.planning.believed import Belief, Geometry, Model
+from escagent.planning.believed import Belief, Found, Geometry, Model
 from escagent.planning.menu import Menu
 from escagent.planning.menu_moves import option_for
 from escagent.planning.probes import TestOrder
@@ -82,7 +82,7 @@ class ExplorerExpert:
     def choose(self, env: EscGridEnv, menu: Menu) -> Pick | None:
         belief = Belief.of(percept(env))
         model = Model(self.geo, Knowledge.of(self.mem.verified()))
-        found = self.order.next_test(model, belief) or self.order.goal_plan(model, belief)
+        found = self._plan(model, belief)
         if found is None:
             return None
         if len(found.moves) == 1 and found.key is not None and not found.goal:
@@ -99,6 +99,20 @@ class ExplorerExpert:
         if len(found.moves) > 1:
             why = why[:-1] + f" ({len(found.moves)} interactions; this is the first)."
         return Pick(number, why)
+
+    def _plan(self, model: Model, belief: Belief) -> Found | None:
+        """The next test, else the goal; with neither, the tests proved out of reach before the
+        memory knew what it knows now are asked for again (as the explorer agent does)."""
+        while True:
+            found = self.order.next_test(model, belief)
+            if found is not None:
+                return found
+            if not self.order.stale(model):
+                return self.order.goal_plan(model, belief)
+            goal = self.order.goal_plan(model, belief, quick=True)
+            if goal is not None:
+                return goal
+            self.order.readmit(model)
 
     def observe(self, step: int, events: list[Event]) -> None:
         for change in self.mem.observe(events, self._before, step=step):

@@ -31,6 +31,7 @@ import json
 import math
 import random
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -72,6 +73,25 @@ class FitConfig(BaseModel):
     max_tokens: int = Field(1400, ge=16, description="longer examples are left out.")
     max_examples: int | None = Field(None, ge=1, description="training examples at most.")
     threads: int = Field(2, ge=1, description="torch threads.")
+    conditions: tuple[str, ...] = Field(
+        (),
+        description="train and evaluate on the examples of these data conditions only "
+        "(e.g. none, gold, discovered; empty: all).",
+    )
+    choice_weight: float = Field(
+        1.0,
+        gt=0,
+        description="loss weight of the chosen number's tokens relative to every other reply "
+        "token (the reasoning is still learned; > 1 makes the choice, not the text, dominate).",
+    )
+    balance: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="example weights ~ (examples choosing the same number) ** -balance, mean 1: "
+        "0 keeps the data's mix, 1 gives every chosen number the same total weight (so always "
+        "answering the most frequent number stops being the optimum).",
+    )
 
 
 @dataclass
@@ -84,6 +104,7 @@ class Encoded:
     options: int
     level: str
     choice_at: int  # index of the chosen number's first token in ``reply``
+    weight: float = 1.0  # the example's weight in the loss (see ``FitConfig.balance``)
 
     @property
     def length(self) -> int:
@@ -106,6 +127,16 @@ def encode(example: TrainExample, tokenizer: Any) -> Encoded:
             "must be one-choice replies of the choices interface (escagent train data)"
         )
     return Encoded(prompt, reply, example.choice, example.options, example.level, len(prefix))
+
+
+def choice_weights(choices: Sequence[int], balance: float) -> list[float]:
+    """Example weights ``count(choice) ** -balance``, scaled to mean 1 (``balance`` 0: all 1)."""
+    if not choices:
+        return []
+    counts = Counter(choices)
+    raw = [counts[c] ** -balance for c in choices]
+    scale = len(raw) / sum(raw)
+    return [w * scale for w in raw]
 
 
 def split_levels(levels: Sequence[str], fraction: float, seed: int) -> set[str]:
@@ -227,8 +258,13 @@ class LowerCache:
         return hidden
 
 
-def batch_loss(stack: Stack, cache: LowerCache, items: Sequence[Encoded]) -> tuple[Any, int, Any]:
-    """(mean reply-token loss, reply tokens, logits at the choice positions) of a batch."""
+def batch_loss(
+    stack: Stack, cache: LowerCache, items: Sequence[Encoded], choice_weight: float = 1.0
+) -> tuple[Any, int, Any, float]:
+    """(weighted mean reply-token loss, reply tokens, logits ``[B, 2, V]`` at the chosen
+    number's first digit and the token after it, plain mean reply-token loss) of a batch. A
+    token's weight is its example's ``weight``, times ``choice_weight`` for the chosen number's
+    tokens."""
     import torch
 
     hiddens = [cache.get(item) for item in items]
@@ -236,18 +272,24 @@ def batch_loss(stack: Stack, cache: LowerCache, items: Sequence[Encoded]) -> tup
     dim = hiddens[0].shape[1]
     batch = torch.zeros(len(items), width, dim)
     mask = torch.zeros(len(items), width, dtype=torch.long)
-    pairs, targets, choice_rows = [], [], []
+    pairs, targets, weights, choice_rows = [], [], [], []
     for b, (item, hidden) in enumerate(zip(items, hiddens, strict=True)):
         batch[b, : hidden.shape[0]] = hidden
         mask[b, : hidden.shape[0]] = 1
         start = len(item.prompt) - 1  # the position predicting the first reply token
+        digits = range(item.choice_at, item.choice_at + len(str(item.choice)))
         for j, token in enumerate(item.reply):
             pairs.append((b, start + j))
             targets.append(token)
-        choice_rows.append(len(targets) - len(item.reply) + item.choice_at)
+            weights.append(item.weight * (choice_weight if j in digits else 1.0))
+        row = len(targets) - len(item.reply) + item.choice_at
+        choice_rows.append([row, row + 1])  # the first digit, and what follows it
     logits = stack.top_logits(batch, mask, torch.tensor(pairs))
-    loss = torch.nn.functional.cross_entropy(logits, torch.tensor(targets))
-    return loss, len(targets), logits[choice_rows].detach()
+    each = torch.nn.functional.cross_entropy(logits, torch.tensor(targets), reduction="none")
+    w = torch.tensor(weights)
+    loss = (each * w).sum() / w.sum()
+    plain = float(each.detach().mean())
+    return loss, len(targets), logits[torch.tensor(choice_rows)].detach(), plain
 
 
 def digit_ids(tokenizer: Any) -> dict[str, int]:
@@ -261,15 +303,37 @@ def digit_ids(tokenizer: Any) -> dict[str, int]:
     return out
 
 
-def first_digit_hits(logits: Any, items: Sequence[Encoded], digits: dict[str, int]) -> list[bool]:
-    """Whether the most likely first digit among the menu's numbers' first digits is the
-    expert's (teacher forced: what grammar-constrained greedy decoding picks first)."""
-    hits = []
-    for row, item in zip(logits, items, strict=True):
-        allowed = sorted({str(n)[0] for n in range(1, item.options + 1)})
-        best = max(allowed, key=lambda d: float(row[digits[d]]))
-        hits.append(best == str(item.choice)[0])
-    return hits
+def end_ids(tokenizer: Any) -> list[int]:
+    """The tokens that may end the number under the reply grammar (as :mod:`.decide` allows)."""
+    return [tokenizer(c, add_special_tokens=False)["input_ids"][0] for c in (",", "}")]
+
+
+def predicted_choices(
+    logits: Any, items: Sequence[Encoded], digits: dict[str, int], ends: Sequence[int]
+) -> list[int]:
+    """The number grammar-constrained greedy decoding writes, teacher forced (menus have at
+    most 99 options): the most likely first digit among the menu's numbers' first digits; if
+    that is the expert's, the most likely of "a digit continuing a menu number" and "the
+    number ends" (the token after the expert's first digit is exactly that position). When
+    the first digit differs from the expert's, its continuation is not computed and the
+    shortest menu number with that digit is reported (a miss either way)."""
+    out = []
+    for (first_row, next_row), item in zip(logits, items, strict=True):
+        numbers = [str(n) for n in range(1, item.options + 1)]
+        first = max(sorted({n[0] for n in numbers}), key=lambda d: float(first_row[digits[d]]))
+        expert = str(item.choice)
+        if first != expert[0]:
+            out.append(min(int(n) for n in numbers if n[0] == first))
+            continue
+        longer = sorted({n[1] for n in numbers if n[0] == first and len(n) > 1})
+        scores = {d: float(next_row[digits[d]]) for d in longer}
+        if first in numbers:
+            scores[""] = max(float(next_row[t]) for t in ends)
+        if not scores:
+            out.append(int(first))
+            continue
+        out.append(int(first + max(scores, key=lambda d: scores[d])))
+    return out
 
 
 class Metrics(BaseModel):
@@ -286,6 +350,9 @@ class Metrics(BaseModel):
     heldout_loss_after: float | None
     heldout_choice_accuracy_before: float | None
     heldout_choice_accuracy_after: float | None
+    heldout_picks_one_before: float | None = None
+    heldout_picks_one_after: float | None = None
+    heldout_baselines: dict[str, float] = Field(default_factory=dict)
     train_loss_last: float | None
     trainable_parameters: int
     log: list[dict[str, float]] = Field(default_factory=list)
@@ -298,6 +365,15 @@ def prepare(
     examples: Sequence[TrainExample], tokenizer: Any, config: FitConfig
 ) -> tuple[list[Encoded], list[Encoded], list[str]]:
     """(training, held-out, held-out level names) encoded examples."""
+    if config.conditions:
+        known = {e.condition for e in examples}
+        unknown = sorted(set(config.conditions) - known)
+        if unknown:
+            raise FitError(
+                f"no example of the condition(s) {', '.join(unknown)} in the data (it holds "
+                f"{', '.join(sorted(known))})"
+            )
+        examples = [e for e in examples if e.condition in config.conditions]
     encoded = [encode(e, tokenizer) for e in examples]
     encoded = [e for e in encoded if e.length <= config.max_tokens]
     held = split_levels([e.level for e in encoded], config.heldout, config.seed)
@@ -308,6 +384,9 @@ def prepare(
     heldout = random.Random(config.seed + 1).sample(
         heldout, min(len(heldout), config.eval_examples)
     )
+    weights = choice_weights([e.choice for e in train], config.balance)
+    for item, weight in zip(train, weights, strict=True):
+        item.weight = weight
     if not train:
         raise FitError(
             f"no training example of at most {config.max_tokens} tokens outside the held-out "
@@ -316,23 +395,61 @@ def prepare(
     return train, heldout, sorted(held)
 
 
+class Eval(BaseModel):
+    """Held-out numbers of one evaluation: loss, how often the grammar-greedy (teacher-forced)
+    number is the expert's, and how often it is 1."""
+
+    loss: float
+    choice_accuracy: float
+    picks_one: float
+
+
 def evaluate(
-    stack: Stack, cache: LowerCache, items: Sequence[Encoded], digits: dict[str, int], batch: int
-) -> tuple[float | None, float | None]:
-    """(mean reply-token loss, first-digit choice accuracy) over ``items``."""
+    stack: Stack,
+    cache: LowerCache,
+    items: Sequence[Encoded],
+    digits: dict[str, int],
+    ends: Sequence[int],
+    batch: int,
+) -> Eval | None:
+    """The held-out numbers over ``items`` (None without items)."""
     import torch
 
     if not items:
-        return None, None
-    total, tokens, hits = 0.0, 0, []
+        return None
+    total, tokens, picks = 0.0, 0, []
     with torch.no_grad():
         for group in batches(items, batch):
             chosen = [items[i] for i in group]
-            loss, n, choice_logits = batch_loss(stack, cache, chosen)
-            total += float(loss) * n
+            _, n, choice_logits, plain = batch_loss(stack, cache, chosen)
+            total += plain * n
             tokens += n
-            hits += first_digit_hits(choice_logits, chosen, digits)
-    return total / tokens, sum(hits) / len(hits)
+            picks += predicted_choices(choice_logits, chosen, digits, ends)
+    ordered = [items[i] for group in batches(items, batch) for i in group]
+    hits = [p == e.choice for p, e in zip(picks, ordered, strict=True)]
+    return Eval(
+        loss=total / tokens,
+        choice_accuracy=sum(hits) / len(hits),
+        picks_one=sum(p == 1 for p in picks) / len(picks),
+    )
+
+
+def baselines(items: Sequence[Encoded], train: Sequence[Encoded]) -> dict[str, float]:
+    """What choosing without reading the prompt scores on the held-out decisions: always option
+    1, always the training data's most frequent number, always the held-out decisions' own most
+    frequent number (an upper bound for any constant answer), and a uniform random choice
+    (expected)."""
+    if not items:
+        return {}
+    held = Counter(e.choice for e in items)
+    common = Counter(e.choice for e in train).most_common(1)[0][0]
+    return {
+        "always_1": held[1] / len(items),
+        "train_majority": held[common] / len(items),
+        "train_majority_number": float(common),
+        "heldout_majority": held.most_common(1)[0][1] / len(items),
+        "uniform_random": sum(1 / e.options for e in items) / len(items),
+    }
 
 
 def fit(
@@ -403,7 +520,7 @@ def _train(
     stack = Stack(peft_model.base_model.model, config.top_layers)
     tag = hashlib.sha256(f"{model.config.to_json_string()}:{stack.split}".encode()).hexdigest()
     cache = LowerCache(out / "lower", stack, tag[:12])
-    digits = digit_ids(tokenizer)
+    digits, ends = digit_ids(tokenizer), end_ids(tokenizer)
     params = [p for p in peft_model.parameters() if p.requires_grad]
     optimiser = torch.optim.AdamW(params, lr=config.lr, weight_decay=0.0)
     groups = batches(train, config.batch)
@@ -426,7 +543,8 @@ def _train(
             started -= log[-1]["seconds"]
     if before is None:
         peft_model.eval()
-        before = evaluate(stack, cache, heldout, digits, config.batch)
+        first = evaluate(stack, cache, heldout, digits, ends, config.batch)
+        before = first.model_dump() if first is not None else {}
     last = log[-1]["loss"] if log else None
     while step < config.steps:
         peft_model.train()
@@ -434,7 +552,7 @@ def _train(
         scale = min(1.0, (step + 1) / config.warmup) if config.warmup else 1.0
         for group in optimiser.param_groups:
             group["lr"] = config.lr * scale
-        loss, _, _ = batch_loss(stack, cache, items)
+        loss, _, _, _ = batch_loss(stack, cache, items, config.choice_weight)
         loss.backward()
         optimiser.step()
         optimiser.zero_grad()
@@ -449,10 +567,11 @@ def _train(
         }
         if step % config.checkpoint_every == 0 or step == config.steps:
             peft_model.eval()
-            held_loss, held_acc = evaluate(stack, cache, heldout, digits, config.batch)
-            if held_loss is not None:
-                entry["heldout_loss"] = round(held_loss, 5)
-                entry["heldout_choice_accuracy"] = round(held_acc or 0.0, 4)
+            now = evaluate(stack, cache, heldout, digits, ends, config.batch)
+            if now is not None:
+                entry["heldout_loss"] = round(now.loss, 5)
+                entry["heldout_choice_accuracy"] = round(now.choice_accuracy, 4)
+                entry["heldout_picks_one"] = round(now.picks_one, 4)
             log.append(entry)
             _save_state(
                 checkpoint,
@@ -469,7 +588,8 @@ def _train(
         if progress is not None:
             progress(step, config.steps, last)
     peft_model.eval()
-    after = evaluate(stack, cache, heldout, digits, config.batch)
+    done = evaluate(stack, cache, heldout, digits, ends, config.batch)
+    after = done.model_dump() if done is not None else {}
     final = out / "adapter"
     peft_model.save_pretrained(str(final))
     _name_base(final)
@@ -481,10 +601,13 @@ def _train(
         heldout_levels=held_levels,
         steps=step,
         seconds=round(time.perf_counter() - started, 1),
-        heldout_loss_before=before[0],
-        heldout_loss_after=after[0],
-        heldout_choice_accuracy_before=before[1],
-        heldout_choice_accuracy_after=after[1],
+        heldout_loss_before=before.get("loss"),
+        heldout_loss_after=after.get("loss"),
+        heldout_choice_accuracy_before=before.get("choice_accuracy"),
+        heldout_choice_accuracy_after=after.get("choice_accuracy"),
+        heldout_picks_one_before=before.get("picks_one"),
+        heldout_picks_one_after=after.get("picks_one"),
+        heldout_baselines=baselines(heldout, train),
         train_loss_last=last,
         trainable_parameters=sum(p.numel() for p in params),
         log=log,
@@ -508,7 +631,7 @@ def _save_state(
     optimiser: Any,
     step: int,
     log: list[dict[str, float]],
-    before: tuple[float | None, float | None],
+    before: dict[str, float],
     fingerprint: str,
 ) -> None:
     """The checkpoint, written beside and renamed into place (a kill never leaves half of it)."""

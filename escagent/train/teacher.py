@@ -123,3 +123,63 @@ class TeacherBackend(Backend):
 
     def _identity(self) -> dict[str, Any]:
         return {}
+
+
+@dataclass
+class Labelled:
+    """One decision of a learner-driven episode: the learner's reply (what ran) and the expert's
+    pick in the same situation (None when the expert had no option there)."""
+
+    messages: list[ChatMessage]
+    reply: str
+    choice: int | None  # the learner's number (None: its reply named no listed option)
+    options: int
+    expert: Recorded | None
+
+
+class LearnerBackend(Backend):
+    """The learner (a model backend) drives the episode; the slot's expert labels every turn.
+
+    Each reply is the learner's own text, so the episode is the learner's; before it runs, the
+    expert is asked what it would pick in exactly that situation (the same menu and state), which
+    is the correction an expert-iteration round trains on where the learner failed.
+    """
+
+    name = "learner"
+    bound_schemas = True
+
+    def __init__(self, slot: Slot, learner: Backend) -> None:
+        self.slot = slot
+        self.learner = learner
+        self.model = f"learner:{learner.model}"
+        self.labelled: list[Labelled] = []
+
+    def _generate(
+        self, messages: list[ChatMessage], json_schema: dict[str, Any] | None, options: CallOptions
+    ) -> Generation:
+        slot = self.slot
+        if slot.expert is None or slot.env is None or slot.offer is None or slot.offer.menu is None:
+            raise ExpertStuck("the learner runs only under the choices interface with an expert")
+        count = len(slot.offer.menu)
+        pick = slot.expert.choose(slot.env, slot.offer.menu)
+        label = (
+            Recorded(list(messages), reply_text(pick.number, pick.reasoning), pick.number, count)
+            if pick is not None
+            else None
+        )
+        gen = self.learner._generate(messages, json_schema, options)
+        self.labelled.append(Labelled(list(messages), gen.text, _number(gen.text), count, label))
+        return gen
+
+    def _identity(self) -> dict[str, Any]:
+        return {"learner": self.learner.name, **self.learner._identity()}
+
+
+def _number(text: str) -> int | None:
+    """The ``choice`` of a reply text, if it is a JSON object with an integer one."""
+    try:
+        value = json.loads(text)
+    except ValueError:
+        return None
+    choice = value.get("choice") if isinstance(value, dict) else None
+    return choice if isinstance(choice, int) and not isinstance(choice, bool) else None

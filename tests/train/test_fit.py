@@ -35,7 +35,7 @@ def toy_examples() -> list[Any]:
 
 CONFIG = FitConfig(
     steps=1, batch=1, top_layers=1, eval_examples=1, checkpoint_every=1, heldout=0.5,
-    max_tokens=4000, threads=1,
+    max_tokens=4000, threads=1, choice_weight=4.0, balance=1.0, conditions=("gold",),
 )  # fmt: skip
 
 
@@ -58,7 +58,11 @@ def test_one_step_writes_a_peft_adapter_and_metrics(toy_run) -> None:
     assert metrics.steps == 1 and metrics.train_examples == 1 and metrics.heldout_examples == 1
     assert math.isfinite(metrics.heldout_loss_before) and math.isfinite(metrics.heldout_loss_after)
     assert metrics.heldout_loss_after != metrics.heldout_loss_before  # the step changed the model
-    assert json.loads((out / "metrics.json").read_text())["steps"] == 1
+    saved = json.loads((out / "metrics.json").read_text())
+    assert saved["steps"] == 1 and saved["config"]["choice_weight"] == 4.0
+    assert set(metrics.heldout_baselines) >= {"always_1", "uniform_random", "heldout_majority"}
+    assert metrics.heldout_picks_one_after in (0.0, 1.0)  # one held-out decision
+    assert metrics.heldout_choice_accuracy_after in (0.0, 1.0)
 
 
 def test_only_reply_tokens_are_targets(toy_examples, gemma_base) -> None:

@@ -1,0 +1,88 @@
+"""The settings that keep "always option 1" from being the training optimum, and the held-out
+choice metric, checked on hand-made tensors (no model): example weights by chosen number, the
+chosen number's extra loss weight, and the number grammar-greedy decoding writes."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from pydantic import ValidationError
+
+from escagent.train.fit import (
+    Encoded,
+    FitConfig,
+    FitError,
+    baselines,
+    choice_weights,
+    predicted_choices,
+    prepare,
+)
+from escagent.types import TrainExample
+
+
+def item(choice: int, options: int = 12) -> Encoded:
+    return Encoded([2, 5], [7, 8, 9], choice, options, "lvl", 1)
+
+
+def test_balance_gives_every_chosen_number_the_same_total_weight() -> None:
+    choices = [1, 1, 1, 2]
+    assert choice_weights(choices, 0.0) == [1.0, 1.0, 1.0, 1.0]
+    weights = choice_weights(choices, 1.0)
+    assert sum(weights) == pytest.approx(len(choices))  # mean 1
+    assert sum(weights[:3]) == pytest.approx(weights[3])  # option 1 as a whole = option 2
+    half = choice_weights(choices, 0.5)
+    assert weights[0] < half[0] < 1.0
+    assert choice_weights([], 1.0) == []
+
+
+def test_new_settings_are_validated() -> None:
+    assert FitConfig(choice_weight=5, balance=0.5).choice_weight == 5
+    with pytest.raises(ValidationError):
+        FitConfig(balance=1.5)
+    with pytest.raises(ValidationError):
+        FitConfig(choice_weight=0)
+
+
+DIGITS = {str(d): 100 + d for d in range(10)}
+ENDS = [200, 201]
+
+
+def logits(first: dict[str, float], after: dict[str, float]) -> torch.Tensor:
+    row = torch.zeros(2, 300)
+    for d, v in first.items():
+        row[0, DIGITS[d]] = v
+    for d, v in after.items():
+        row[1, ENDS[0] if d == "," else DIGITS[d]] = v
+    return row
+
+
+def test_predicted_choices_follow_the_grammar() -> None:
+    # expert 1 of 12: "1" then "," -> 1; "1" then "1" -> 11 (a miss); first digit "3" -> 3
+    rows = torch.stack(
+        [
+            logits({"1": 5, "3": 1}, {",": 4, "1": 1}),
+            logits({"1": 5}, {",": 1, "1": 4}),
+            logits({"3": 5, "1": 1}, {}),
+            logits({"1": 5}, {"2": 3, "0": 1, ",": 2}),  # expert 12 -> 12
+            logits({"9": 9, "1": 1}, {}),  # 9 is not on a 4-option menu: its digit is not allowed
+        ]
+    )
+    items = [item(1), item(1), item(1), item(12), item(1, options=4)]
+    assert predicted_choices(rows, items, DIGITS, ENDS) == [1, 11, 3, 12, 1]
+
+
+def test_baselines_on_the_held_out_decisions() -> None:
+    held = [item(1, 2), item(2, 2), item(2, 4), item(3, 4)]
+    base = baselines(held, [item(1), item(1), item(2)])
+    assert base["always_1"] == 0.25 and base["train_majority"] == 0.25
+    assert base["train_majority_number"] == 1 and base["heldout_majority"] == 0.5
+    assert base["uniform_random"] == pytest.approx((0.5 + 0.5 + 0.25 + 0.25) / 4)
+
+
+def test_a_condition_missing_from_the_data_is_refused() -> None:
+    example = TrainExample(
+        messages=[], reply="", level="a", signature="s", condition="gold", expert="oracle",
+        history=1, seed=0, turn=0, choice=1, options=2,
+    )  # fmt: skip
+    with pytest.raises(FitError, match=r"condition.*none.*holds gold"):
+        prepare([example], None, FitConfig(conditions=("none",)))
