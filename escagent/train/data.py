@@ -175,6 +175,8 @@ def play(
     )
     if cond.nlwm is not None:
         options["nlwm"] = cond.nlwm
+    if cond.agent == "discovery":  # a private memory per episode, whatever the environment says
+        options["memory_db"] = ":memory:"
     agent = make_agent(cond.agent, **options)
     agent.interface = ExpertChoices(slot)  # type: ignore[attr-defined]  # the loop agents' field
     try:
