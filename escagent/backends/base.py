@@ -227,6 +227,9 @@ class Backend(ABC):
     #: Whether the backend talks to a server: its timeouts and HTTP failures are then retried
     #: with backoff (``transient_retries``), apart from ``retries`` (bad replies).
     remote: bool = False
+    #: Whether a watched call reports its tokens as they are generated (:mod:`.watch`); the
+    #: others tell the watcher the call is not streamed, and the count when it ends.
+    streams: bool = False
 
     @property
     def server(self) -> str | None:
@@ -257,6 +260,8 @@ class Backend(ABC):
         opts = options or CallOptions()
         json_schema = self._model_schema(schema)
         with metered_call(self.name, self.model) as meter:
+            if meter is not None and not self.streams:
+                meter.not_streamed()
             started = time.perf_counter()
             tokens_in = tokens_out = 0
             attempt = 0  # retries after a bad reply (each shifts the seed)
@@ -297,6 +302,8 @@ class Backend(ABC):
                 if attempt >= opts.retries:
                     break
                 attempt += 1
+            if meter is not None:
+                meter.settle(tokens_out)
         record = LLMCall(
             backend=self.name,
             model=self.model,

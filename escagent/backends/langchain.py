@@ -44,7 +44,7 @@ from escagent.importpath import ImportPathError, import_object
 
 from .base import Backend, BackendUnavailable, CallOptions, ChatMessage, Generation, GenerationError
 from .deadline import call_within
-from .watch import progress_reporter
+from .watch import not_streamed, progress_reporter
 
 #: Exception class names (anywhere in the cause chain) meaning "this backend cannot work here".
 FATAL_ERROR_NAMES = frozenset(
@@ -167,6 +167,7 @@ class LangChainBackend(Backend):
     """A LangChain chat model (an instance, or an import path plus ``model_kwargs``)."""
 
     name = "langchain"
+    streams = True  # when the chat model declares ``streaming``; else it says it does not
 
     def __init__(
         self,
@@ -259,8 +260,12 @@ class LangChainBackend(Backend):
         report = progress_reporter()
         config: dict[str, Any] = {}
         if report is not None:
-            model = _streaming(model)
-            config["callbacks"] = [_token_counter(report)]
+            streaming = _streaming(model)
+            if streaming is model:  # no ``streaming`` field: the count comes with the reply
+                not_streamed()
+            else:
+                model = streaming
+                config["callbacks"] = [_token_counter(report)]
         runnable = self._structured_runnable(model, json_schema) if json_schema else None
         target = runnable if runnable is not None else model
         try:

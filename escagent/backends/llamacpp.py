@@ -233,6 +233,7 @@ class LlamaCppBackend(Backend):
     """
 
     name = "llamacpp"
+    streams = True
     bound_schemas = True
 
     def __init__(

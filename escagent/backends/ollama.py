@@ -90,6 +90,7 @@ class OllamaBackend(Backend):
 
     name = "ollama"
     remote = True
+    streams = True
 
     def __init__(
         self, model: str = DEFAULT_MODEL, host: str | None = None, keep_alive: str | None = None

@@ -4,7 +4,10 @@ A model call can take minutes (the embedded model on a busy machine), so whoever
 what is happening installs a :class:`CallWatcher` for a block of code with
 :func:`watching_calls`. :meth:`~escagent.backends.base.Backend.complete` then tells it when a call
 starts and ends, and backends that can stream (llama.cpp, Ollama, LangChain and OpenAI-compatible
-servers) report the output tokens generated so far through :func:`stream_progress`. Nothing of
+servers) report the output tokens generated so far through :func:`stream_progress`. A call that
+is not streamed (a backend that cannot, ``Backend.streams = False``, or a LangChain chat model
+without ``streaming``) says so (:meth:`CallWatcher.call_not_streamed`) and its token count, from
+the reply's usage, reaches the watcher when the call ends, before ``call_ended``. Nothing of
 it reaches a record: a watched call is the same call, with the same options and the same record,
 as an unwatched one. Without a watcher (sweeps, tests, the library) every hook is a no-op and the
 backends do not stream at all.
@@ -30,7 +33,11 @@ class CallWatcher(Protocol):
         """A call to ``model`` on ``backend`` begins (retries included, until it ends)."""
 
     def call_tokens(self, tokens: int) -> None:
-        """Output tokens generated so far in this call (over all its attempts)."""
+        """Output tokens generated so far in this call (over all its attempts); for a call that
+        is not streamed, once, as it ends: the count its replies' usage reports."""
+
+    def call_not_streamed(self) -> None:
+        """This call's tokens are not streamed: no count until it ends."""
 
     def call_ended(self) -> None:
         """The call is over (whatever its outcome)."""
@@ -43,10 +50,25 @@ class _Meter:
     watcher: CallWatcher
     before: int = 0
     over: bool = False
+    streamed: bool = True
+    reported: bool = False  # whether any streamed count reached the watcher
 
     def update(self, tokens: int) -> None:
         if not self.over:
+            self.reported = True
             self.watcher.call_tokens(self.before + max(0, tokens))
+
+    def not_streamed(self) -> None:
+        """The current attempt is not streamed: tell the watcher (once per call)."""
+        if self.streamed and not self.over:
+            self.streamed = False
+            self.watcher.call_not_streamed()
+
+    def settle(self, tokens: int) -> None:
+        """The call's output tokens as its record counts them: reported when nothing was
+        streamed, so the watcher learns the count at the end rather than never."""
+        if not (self.streamed and self.reported) and not self.over:
+            self.watcher.call_tokens(max(0, tokens))
 
 
 _WATCHER: ContextVar[CallWatcher | None] = ContextVar("escagent_call_watcher", default=None)
@@ -93,6 +115,13 @@ def metered_call(backend: str, model: str) -> Iterator[_Meter | None]:
         meter.over = True
         _METER.reset(token)
         watcher.call_ended()
+
+
+def not_streamed() -> None:
+    """A backend's report: the current call is not streamed (its count comes when it ends)."""
+    meter = _METER.get()
+    if meter is not None:
+        meter.not_streamed()
 
 
 def progress_reporter() -> Callable[[int], None] | None:

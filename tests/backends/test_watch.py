@@ -45,6 +45,10 @@ class Recorder:
         with self.lock:
             self.events.append(("tokens", tokens))
 
+    def call_not_streamed(self) -> None:
+        with self.lock:
+            self.events.append(("not_streamed", None))
+
     def call_ended(self) -> None:
         with self.lock:
             self.events.append(("end", None))
@@ -75,8 +79,10 @@ def test_a_watcher_hears_start_and_end_of_every_call_retries_included() -> None:
         second = backend.complete(MESSAGES, Move)
     assert first.ok and first.record.retries == 1 and second.ok
     kinds = [kind for kind, _ in seen.events]
-    assert kinds == ["start", "end", "start", "end"]
+    # the scripted backend does not stream: it says so, and its count comes as the call ends
+    assert kinds == ["start", "not_streamed", "tokens", "end"] * 2
     assert seen.events[0] == ("start", ("scripted", backend.model))
+    assert seen.tokens() == [first.record.output_tokens, second.record.output_tokens]
     assert not watched()  # the block is over
 
 
@@ -84,6 +90,8 @@ def test_counts_add_up_over_attempts_and_stop_after_the_call() -> None:
     seen = Recorder()
 
     class Streaming(ScriptedBackend):
+        streams = True
+
         def _generate(self, messages: Any, json_schema: Any, options: CallOptions) -> Any:
             def produce() -> Any:
                 for n in range(1, 4):
@@ -101,7 +109,7 @@ def test_counts_add_up_over_attempts_and_stop_after_the_call() -> None:
     done_first = bad.record.output_tokens  # what the first attempt generated
     assert done_first > 0
     assert seen.tokens()[:3] == [1, 2, 3]
-    assert seen.tokens()[3:] == [done_first + n for n in (1, 2, 3)]
+    assert seen.tokens()[3:] == [done_first + n for n in (1, 2, 3)]  # streamed: no end count
     assert 99 not in seen.tokens()
 
 
@@ -164,3 +172,29 @@ def test_llamacpp_reports_every_generated_token() -> None:
     tokens = seen.tokens()
     assert tokens == sorted(tokens) and 0 < max(tokens) <= watched_reply.record.output_tokens + 1
     assert len(tokens) >= watched_reply.record.output_tokens
+
+
+def _unstreamed_chat_model(*replies: str) -> Any:
+    """A LangChain chat model that cannot stream (no ``streaming`` field), reporting usage."""
+    from langchain_core.language_models.fake_chat_models import GenericFakeChatModel
+    from langchain_core.messages import AIMessage
+
+    usage = {"input_tokens": 30, "output_tokens": 17, "total_tokens": 47}
+    messages = [AIMessage(content=r, usage_metadata=usage) for r in replies]
+    return GenericFakeChatModel(messages=iter(messages))
+
+
+def test_langchain_model_without_streaming_says_so_and_counts_at_the_end() -> None:
+    model = _unstreamed_chat_model("not json", REPLY)
+    assert "streaming" not in type(model).model_fields
+    backend = make_backend("langchain", chat_model=model, model="fake-1", structured="text")
+    seen = Recorder()
+    with watching_calls(seen):
+        reply = backend.complete(MESSAGES, Move, CallOptions(retries=1))
+    assert reply.ok and reply.record.output_tokens == 34  # two attempts of 17
+    assert seen.events == [
+        ("start", ("langchain", "fake-1")),
+        ("not_streamed", None),
+        ("tokens", 34),  # the replies' usage, as the record counts it
+        ("end", None),
+    ]

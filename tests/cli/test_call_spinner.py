@@ -38,6 +38,8 @@ def test_spinner_shows_the_call_and_its_tokens_then_erases_its_line() -> None:
     lines: list[str] = []
 
     class Streaming(ScriptedBackend):
+        streams = True
+
         def _generate(self, messages: Any, json_schema: Any, options: CallOptions) -> Any:
             for n in (1, 2, 3):
                 stream_progress(n)
@@ -68,3 +70,34 @@ def test_run_in_a_pipe_prints_no_spinner_with_or_without_quiet() -> None:
         assert result.exit_code == 0, result.output
         assert "model call" not in result.output and "\x1b[" not in result.output
     assert json.loads(result.stdout)["completed"] is True
+
+
+def test_a_call_that_is_not_streamed_says_so_and_keeps_its_count_line() -> None:
+    """A LangChain chat model without ``streaming`` showed 0 tokens for the whole call: now the
+    line reads "not streamed" while it runs and stays, with the reply's usage count, at the end."""
+    from langchain_core.language_models.fake_chat_models import GenericFakeChatModel
+    from langchain_core.messages import AIMessage
+
+    from escagent.backends import make_backend
+
+    console, out = _terminal()
+    spinner = CallSpinner(console)
+    during: list[str] = []
+
+    class Fake(GenericFakeChatModel):
+        def _generate(self, *args: Any, **kwargs: Any) -> Any:
+            during.append(spinner.text())
+            return super()._generate(*args, **kwargs)
+
+    usage = {"input_tokens": 30, "output_tokens": 17, "total_tokens": 47}
+    reply = AIMessage(content=REPLY, usage_metadata=usage)
+    backend = make_backend(
+        "langchain", chat_model=Fake(messages=iter([reply])), model="fake-1", structured="text"
+    )
+    with watching_calls(spinner):
+        assert backend.complete([{"role": "user", "content": "go"}]).record.output_tokens == 17
+    assert during == ["model call 1: fake-1 (langchain) 0 s, not streamed"]
+    drawn = out.getvalue()
+    kept = "model call 1: fake-1 (langchain) 0 s, 17 tokens (not streamed)\n"
+    assert drawn.endswith(kept + "\x1b[?25h")  # the line stays (then the cursor is shown again)
+    assert "0 tokens" not in drawn
