@@ -6,14 +6,20 @@ sends the browser each state (the grid's letters as changes from the previous st
 pose, the typed events): its canvas draws the frame at any step, nothing depends on saved images.
 A record whose replay disagrees with itself (a different step count or goal) is flagged.
 
-The record is read as JSON rather than validated whole, so fields other issues add to turns (for
-example a ``choices`` menu) are shown as they are instead of being dropped.
+The turns are read as JSON, so fields other issues add to them (for example a ``choices`` menu)
+are shown as they are instead of being dropped. What the record's typed fields say (the world
+model an episode ended with, why it stopped) is read from the typed
+:class:`~escagent.types.EpisodeRecord` (:func:`typed`), never from the raw ``extra`` keys its JSON
+keeps them under.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from escagent.types import EpisodeRecord
 
 #: Turn fields shown in their own sections; anything else a turn carries is listed as is.
 TURN_FIELDS = frozenset(
@@ -143,29 +149,45 @@ def turns(record: dict[str, Any]) -> list[TurnView]:
     return out
 
 
-def run_id(record: dict[str, Any]) -> str | None:
-    """The memory provenance id of the run that produced the record, if it kept one."""
-    for part in ("config", "extra"):
-        value = (record.get(part) or {}).get("run_id")
-        if value:
-            return str(value)
-    return None
+def typed(record: dict[str, Any]) -> EpisodeRecord | None:
+    """The record as :class:`~escagent.types.EpisodeRecord` (which reads its typed fields from
+    wherever its JSON keeps them, old layouts included), or None when the JSON is no valid record
+    (the page then shows what it holds, without the typed facts)."""
+    from pydantic import ValidationError
+
+    from escagent.types import EpisodeRecord
+
+    try:
+        return EpisodeRecord.model_validate(record)
+    except ValidationError:
+        return None
 
 
-def given_rules(record: dict[str, Any]) -> tuple[list[str], str]:
+def run_id(record: EpisodeRecord | None) -> str | None:
+    """The memory provenance id of the run that produced the record, if it kept one (the
+    explorer's config, the discovery agent's own ``extra``)."""
+    if record is None:
+        return None
+    value = record.config.get("run_id") or record.extra.get("run_id")
+    return str(value) if value else None
+
+
+def given_rules(record: EpisodeRecord | None) -> tuple[list[str], str]:
     """Rules an agent without a memory timeline acted on, and where they come from: the gold rules
     for ``nlwm=gold``, else the world model the record ends with."""
     from escagent.memory import gold_rules
 
-    config = record.get("config") or {}
+    if record is None:
+        return [], ""
+    config = record.config
     if config.get("nlwm") == "gold" or config.get("world_model") == "gold":
         try:
-            return [r.text for r in gold_rules(str(record.get("level")))], "the level's gold rules"
+            return [r.text for r in gold_rules(record.level)], "the level's gold rules"
         except Exception:
             return [], ""
-    rules = (record.get("extra") or {}).get("world_model_rules")
-    if rules:
-        return [str(r) for r in rules], "the world model at the end of the episode"
+    memory = record.memory_result
+    if memory is not None and memory.world_model_rules:
+        return list(memory.world_model_rules), "the world model at the end of the episode"
     return [], ""
 
 

@@ -100,7 +100,7 @@ class Site:
             for run_id, key in run_ids(sweep).items():
                 out[run_id] = f"{sweep.id}-{key}"
         for record in self.sources.records:
-            rid = ep.run_id(record.data)
+            rid = ep.run_id(ep.typed(record.data))
             if rid:
                 out[rid] = record.id
         return out
@@ -244,7 +244,8 @@ class Site:
         self, record: dict[str, Any], where: str, row: Any, sid: str
     ) -> dict[str, Any]:
         replay = ep.replay(record)
-        rid = ep.run_id(record)
+        facts = ep.typed(record)
+        rid = ep.run_id(facts)
         states: list[dict[str, Any]] = []
         evidence: list[dict[str, Any]] = []
         memory_note = ""
@@ -261,7 +262,7 @@ class Site:
                 states.append(self._state(step, rules, cause))
             evidence = [e.model_dump(mode="json") for e in timeline.evidence]
         else:
-            rules, origin = ep.given_rules(record)
+            rules, origin = ep.given_rules(facts)
             if rules:
                 states.append(self._state(0, rules, origin))
                 memory_note = origin
@@ -275,6 +276,7 @@ class Site:
         }
         return {
             "record": record,
+            "stop_reason": facts.stop_reason if facts is not None else None,
             "where": where,
             "row": row,
             "sid": sid,

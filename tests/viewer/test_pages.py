@@ -266,3 +266,28 @@ def test_view_command_warns_when_serving_beyond_this_machine(sample: Path) -> No
         finally:
             proc.terminate()
             proc.wait()
+
+
+def test_episode_facts_come_from_the_typed_record(site: Site) -> None:
+    """The page's world model, provenance id and stop reason are read from the typed
+    EpisodeRecord, not from the raw ``extra`` keys its JSON keeps them under."""
+    from escagent.agents import make_agent
+    from escagent.viewer import episode as ep
+
+    record = make_agent("explorer").run("lvl_3", seed=0)
+    record.stop_reason = "step budget spent"
+    data = json.loads(record.model_dump_json())
+    assert "world_model_rules" in data["extra"] and "memory_result" not in data  # the JSON layout
+    facts = ep.typed(data)
+    assert facts is not None and facts.memory_result is not None
+    rules, origin = ep.given_rules(facts)
+    assert rules == record.memory_result.world_model_rules and rules
+    assert origin == "the world model at the end of the episode"
+    assert ep.run_id(facts) == record.config["run_id"]
+    context = site.episode_context(data, "a record", None, "")
+    assert context["stop_reason"] == "step budget spent"
+    assert [s["rules"] for s in context["data"]["states"]] == [rules]
+    html = site._html("episode.html", 1, **context).body.decode()
+    assert '<th>stopped because</th><td colspan="9">step budget spent</td>' in html
+    broken = {**data, "steps": "many"}  # no valid record: the page shows it without typed facts
+    assert ep.typed(broken) is None and ep.given_rules(None) == ([], "")
