@@ -1,8 +1,8 @@
 """Agents per level: the oracle's optimal steps and solve time, then success and steps/optimal of
 the other agents over several seeds.
 
-Usage: .venv/bin/python benchmarks/agents.py [--seeds 5] [--first-seed 0] [--levels lvl_1,lvl_12]
-       [--agents random] [--wilson] [--json out.json]
+Usage: .venv/bin/python benchmarks/agents.py [--seeds 5] [--first-seed 0] [-l lvl_1 -l lvl_12]
+       [--agents random] [--wilson] [--out out.json]
 
 The oracle row is the denominator of every efficiency figure; a plan the oracle could not prove
 optimal (lvl_13a, lvl_13b) is marked ``*`` with its proven lower bound, and ratios there are against
@@ -20,6 +20,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from cli_options import add_levels, add_out, parse  # the CLI's option grammar
 from escagent.levels import builtin_names, load_level
 
 from escagent.agents import make_agent
@@ -120,14 +121,14 @@ def main() -> None:
     parser.add_argument(
         "--wilson", action="store_true", help="print solved counts with 95%% Wilson intervals"
     )
-    parser.add_argument("--levels", default="", help="comma-separated (default: all 28)")
+    add_levels(parser, builtin_names(), shown="all 28")
     parser.add_argument("--agents", default=",".join(AGENT_ROWS), help="rows of AGENT_ROWS")
-    parser.add_argument("--json", default="", help="also write the numbers to this file")
+    add_out(parser)
     parser.add_argument(
         "--records", default="", help="append every episode's record to this JSONL file"
     )
-    args = parser.parse_args()
-    levels = [n for n in args.levels.split(",") if n] or builtin_names()
+    args = parse(parser)
+    levels = args.levels
     rows = [a for a in args.agents.split(",") if a]
     unknown = [a for a in rows if a not in AGENT_ROWS]
     if unknown:
@@ -180,8 +181,8 @@ def main() -> None:
                 for label, c in cells.items()
             },
         }
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as f:
             json.dump(out, f, indent=1)
 
 

@@ -1,8 +1,8 @@
 """The explorer (no LLM) per level: success, steps against the oracle's optimum, and the quality
 of the world model it verified (precision and recall against the level's gold rules).
 
-Usage: .venv/bin/python benchmarks/explorer.py [--levels lvl_1,lvl_3] [--seeds 10]
-       [--strategy survey|seek] [--small 20] [--json out.json]
+Usage: .venv/bin/python benchmarks/explorer.py [-l lvl_1 -l lvl_3] [--seeds 10]
+       [--strategy survey|seek] [--small 20] [--out out.json]
 
 Two rows per level: ``fresh`` (an empty memory every episode) and ``curriculum`` (one memory
 carried along the levels in the order given, each level played once), over seeds 0..N-1 (the
@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from cli_options import add_levels, add_out, parse  # the CLI's option grammar
 from escagent.memory.predict import prediction_summary
 
 from escagent.agents.explorer import ExplorerAgent
@@ -106,16 +107,16 @@ def small_levels(n: int) -> list[Any]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--levels", default=",".join(DEFAULT_LEVELS))
+    add_levels(parser, DEFAULT_LEVELS)
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--strategy", default="survey", help="survey or seek")
     parser.add_argument("--small", type=int, default=0)
     parser.add_argument(
         "--generated", type=int, default=0, help="first N levels of each shipped test set"
     )
-    parser.add_argument("--json", type=Path, default=None)
-    args = parser.parse_args()
-    levels = [lv for lv in args.levels.split(",") if lv]
+    add_out(parser, "write every episode's numbers here (JSON)")
+    args = parse(parser)
+    levels = args.levels
     raw: list[dict[str, Any]] = []
     lines: list[dict[str, Any]] = []
     started = time.perf_counter()
@@ -166,8 +167,8 @@ def main() -> None:
         cells = [f"{v:.2f}" if isinstance(v, float) else str(v) for v in (r[h] for h in header)]
         print(" | ".join(cells))
     print(f"total {time.perf_counter() - started:.1f} s")
-    if args.json:
-        args.json.write_text(json.dumps(raw, indent=2), encoding="utf-8")
+    if args.out:
+        Path(args.out).write_text(json.dumps(raw, indent=2), encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The explorer re-run on one memory: CPU seconds and wasted test searches per episode.
 
-Usage: .venv/bin/python benchmarks/explorer_reruns.py [--levels lvl_9,lvl_12] [--runs 5]
+Usage: .venv/bin/python benchmarks/explorer_reruns.py [-l lvl_9 -l lvl_12] [--runs 5]
 
 Plays each level ``--runs`` times, seed 0, all on one fresh memory database (what
 ``escagent run --agent explorer --memory-db FILE`` does when run again and again). Per episode:
@@ -16,15 +16,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from cli_options import add_levels, parse  # the CLI's option grammar
+
 from escagent.agents.explorer import ExplorerAgent
 from escagent.planning import believed, probes
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--levels", default="lvl_9,lvl_12")
+    add_levels(parser, ["lvl_9", "lvl_12"])
     parser.add_argument("--runs", type=int, default=5)
-    args = parser.parse_args()
+    args = parse(parser)
     wasted = [0]
 
     def counted(*a: Any, **kw: Any) -> believed.Found | None:
@@ -36,7 +38,7 @@ def main() -> None:
     probes.search = counted  # type: ignore[assignment]
     print("| level | run | CPU s | steps | verified | budget-exhausting searches |")
     print("|---|---:|---:|---:|---:|---:|")
-    for level in args.levels.split(","):
+    for level in args.levels:
         with tempfile.TemporaryDirectory() as tmp:
             db = Path(tmp) / "memory.sqlite"
             for run in range(1, args.runs + 1):

@@ -3,7 +3,7 @@ of steps / proven optimum over solved episodes.
 
 Usage: .venv/bin/python benchmarks/generated_sets.py [--sets test-false_wall,...]
        [--agents oracle,random,explorer,feedback-random-planner] [--seeds 1] [--per-set N]
-       [--json out.json] [--records episodes.jsonl]
+       [--out out.json] [--records episodes.jsonl]
 
 Agent rows are those of ``benchmarks/agents.py`` (:data:`AGENT_ROWS`); each level
 of a set is played with seeds 0..N-1. Every level's optimum is proven (``optimal_steps`` in its
@@ -27,6 +27,7 @@ from escagent.metrics.stats import wilson
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from agents import AGENT_ROWS, agent_for  # the shared agent rows
+from cli_options import add_out, parse  # the CLI's option grammar
 
 
 def main() -> None:
@@ -37,11 +38,11 @@ def main() -> None:
     parser.add_argument(
         "--per-set", type=int, default=0, help="first N levels of each set (0: all)"
     )
-    parser.add_argument("--json", default="")
+    add_out(parser)
     parser.add_argument(
         "--records", default="", help="append every episode's record to this JSONL file"
     )
-    args = parser.parse_args()
+    args = parse(parser)
     sets = [s for s in args.sets.split(",") if s]
     agents = [a for a in args.agents.split(",") if a]
     unknown = [a for a in agents if a not in AGENT_ROWS]
@@ -84,8 +85,8 @@ def main() -> None:
                 "steps_per_optimal_median": median,
                 "seconds": seconds,
             }
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=1), encoding="utf-8")
+    if args.out:
+        Path(args.out).write_text(json.dumps(out, indent=1), encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@ memory after each thesis level, beside the thesis' gold rules, the empty and the
 model.
 
 Usage: .venv/bin/python benchmarks/prediction.py [--sets test-false_wall,...] [--traces 2]
-       [--steps 300] [--memory-db FILE] [--json out.json]
+       [--steps 300] [--memory-db FILE] [--out out.json]
 
 The explorer plays lvl_1 -> lvl_3 -> lvl_5 -> lvl_9 -> lvl_11 -> lvl_12 with one memory (seed 0);
 after each level its world model's rules are scored on random-action traces of every level of
@@ -19,6 +19,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from cli_options import add_out, parse  # the CLI's option grammar
 from escagent.levels.generated import set_members, shipped_sets
 from escagent.memory.predict import pool_scores, random_traces, score_steps
 
@@ -32,8 +33,8 @@ def main() -> None:
     parser.add_argument("--traces", type=int, default=2)
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--memory-db", default="")
-    parser.add_argument("--json", default="")
-    args = parser.parse_args()
+    add_out(parser)
+    args = parse(parser)
     sets = [s for s in args.sets.split(",") if s]
     traces = {
         name: {ref: random_traces(ref, args.traces, args.steps, 0) for ref in set_members(name)}
@@ -61,8 +62,8 @@ def main() -> None:
             acc, unk = pooled.interaction_accuracy, pooled.unknown_fraction
             cells.append("-" if acc is None else f"{acc:.0%} ({unk:.0%})")
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=1), encoding="utf-8")
+    if args.out:
+        Path(args.out).write_text(json.dumps(out, indent=1), encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 steps / optimum per level (or per generated test set), with what each episode cost.
 
 Usage: .venv/bin/python benchmarks/sweep_table.py runs/gemma-choices-thesis/episodes.sqlite
-       [--by level|set] [--json out.json]
+       [--by level|set] [--out out.json]
 
 Made for the long model rows (``benchmarks/configs/*.yaml``), which run as resumable sweeps
 instead of inside ``benchmarks/agents.py``; it reads only finished episodes, so it also reports a
@@ -20,6 +20,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+from cli_options import add_out, parse  # the CLI's option grammar
 from escagent.levels import load_level
 
 from escagent.metrics.stats import wilson
@@ -48,8 +49,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("db", help="a sweep database (episodes.sqlite)")
     parser.add_argument("--by", choices=("level", "set"), default="level")
-    parser.add_argument("--json", default="")
-    args = parser.parse_args()
+    add_out(parser)
+    args = parse(parser)
     if not Path(args.db).is_file():
         parser.error(f"no sweep database at {args.db}; pass the episodes.sqlite of a sweep")
     con = sqlite3.connect(f"file:{args.db}?mode=ro", uri=True)
@@ -102,8 +103,8 @@ def main() -> None:
             "seconds_per_call": per_call,
             "prompt_tokens_per_call": tokens,
         }
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=1), encoding="utf-8")
+    if args.out:
+        Path(args.out).write_text(json.dumps(out, indent=1), encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """The trained embedded planner against its floors and ceilings, on paired levels and seeds.
 
-Usage: nice -n 10 .venv/bin/python benchmarks/trained_planner.py [--levels lvl_1,lvl_3]
+Usage: nice -n 10 .venv/bin/python benchmarks/trained_planner.py [-l lvl_1 -l lvl_3]
        [--seeds 10] [--rows trained-feedback,random-choices] [--adapter planner]
-       [--records out.jsonl] [--json out.json]
+       [--records out.jsonl] [--out out.json]
 
 Rows (:data:`ROWS`) share one budget (300 environment steps, 6 planner calls, one choice per
 reply under ``--actions choices``): the trained planner (the shipped LoRA adapter on the embedded
@@ -28,6 +28,8 @@ import json
 import statistics
 import time
 from typing import Any
+
+from cli_options import add_levels, add_out, parse  # the CLI's option grammar
 
 from escagent.agents import make_agent
 from escagent.metrics.stats import mcnemar_by_key, wilson
@@ -81,24 +83,24 @@ def decision_seconds(record: Any) -> list[float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--levels", default="lvl_1,lvl_3,lvl_5,lvl_9,lvl_11,lvl_12")
+    add_levels(parser, ["lvl_1", "lvl_3", "lvl_5", "lvl_9", "lvl_11", "lvl_12"])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--adapter", default="planner", help="trained adapter: name or path")
     parser.add_argument("--rows", default="", help="comma-separated rows (default: all)")
     parser.add_argument("--records", default="", help="append every episode record (JSONL)")
-    parser.add_argument("--json", default="", help="write the summary here")
+    add_out(parser, "write the summary here (JSON)")
     parser.add_argument(
         "--no-replay", dest="replay", action="store_false",
         help="play every seed of deterministic rows too",
     )  # fmt: skip
-    args = parser.parse_args()
+    args = parse(parser)
     table = rows(args.adapter)
     chosen = [r for r in args.rows.split(",") if r] or list(table)
     unknown = [r for r in chosen if r not in table]
     if unknown:
         parser.error(f"unknown rows {unknown}; known: {', '.join(table)}")
-    levels = [n for n in args.levels.split(",") if n]
+    levels = args.levels
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     outcomes: dict[str, dict[tuple[str, int], bool]] = {r: {} for r in chosen}
     latencies: dict[str, list[float]] = {r: [] for r in chosen}
@@ -161,8 +163,8 @@ def main() -> None:
             test = mcnemar_by_key(outcomes[a], outcomes[b])
             print(f"- {a} vs {b}: only {a} {test.b}, only {b} {test.c}, p={test.p_value:.3g}")
             summary.setdefault("contrasts", {})[f"{a} vs {b}"] = [test.b, test.c, test.p_value]
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as handle:
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as handle:
             json.dump(summary, handle, indent=1)
 
 

@@ -16,15 +16,16 @@ Every command spells the same thing the same way:
   agents their step budget, which the planner is told).
 
 The older spellings (``--levels a,b``, a positional level, ``--output``, ``--save``, ``--db``,
-``--export``, ``demo --png``, ``--json``, ``--env-steps``) keep working for one release: a command
-built with :func:`command_class` rewrites them to the new spelling before it parses its
-arguments (:func:`rewrite`), prints a one-line deprecation note on stderr, and lists only the new
-spellings in ``--help`` (the old ones are no options of it).
+``--export``, ``demo --png``, ``train ship --to``, ``--json``, ``--env-steps``) keep working for
+one release: a command built with :func:`command_class` rewrites them to the new spelling before
+it parses its arguments (:func:`rewrite`), prints a one-line deprecation note on stderr, and lists
+only the new spellings in ``--help`` (the old ones are no options of it). The benchmark scripts
+spell levels and their JSON output the same way (``benchmarks/cli_options.py``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,6 +59,7 @@ ALIASES: dict[str, Alias] = {
         Alias("--db", "--out"),
         Alias("--export", "--out"),
         Alias("--png", "--out"),
+        Alias("--to", "--out"),
         Alias("--json", "--format", value="json"),
         Alias("--env-steps", "--max-steps"),
     )
@@ -72,10 +74,14 @@ def deprecation(old: str, new: str) -> str:
     )
 
 
-def rewrite(args: Sequence[str], accepted: Sequence[str]) -> tuple[list[str], list[str]]:
+def rewrite(
+    args: Sequence[str], accepted: Sequence[str], aliases: Mapping[str, Alias] | None = None
+) -> tuple[list[str], list[str]]:
     """``args`` with the old spellings in ``accepted`` replaced by the new ones, and the notes to
     print. ``--old value`` and ``--old=value`` are both understood; nothing after ``--`` is
-    touched."""
+    touched. ``aliases`` (default :data:`ALIASES`) is where the old spellings are looked up (the
+    benchmark scripts' ``--json FILE`` was a file, not a flag)."""
+    table = ALIASES if aliases is None else aliases
     out: list[str] = []
     notes: list[str] = []
     i = 0
@@ -85,7 +91,7 @@ def rewrite(args: Sequence[str], accepted: Sequence[str]) -> tuple[list[str], li
             out.extend(args[i:])
             break
         name, eq, inline = token.partition("=")
-        alias = ALIASES.get(name) if name in accepted else None
+        alias = table.get(name) if name in accepted else None
         if alias is None:
             out.append(token)
             i += 1

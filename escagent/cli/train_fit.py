@@ -8,12 +8,14 @@ from pathlib import Path
 
 import typer
 
+from escagent.cli.grammar import command_class
+
 
 def register(app: typer.Typer) -> None:
     from .train import train_app
 
     train_app.command("fit")(fit)
-    train_app.command("ship")(ship)
+    train_app.command("ship", cls=command_class("--to"))(ship)
 
 
 def fit(
@@ -123,13 +125,13 @@ def fit(
 
 def ship(
     run: Path = typer.Argument(..., help="A finished escagent train fit folder."),
-    to: Path = typer.Option(..., "--to", help="Destination folder of the adapter."),
+    out: Path = typer.Option(..., "--out", "-o", help="Destination folder of the adapter."),
 ) -> None:
     """Copy a run's adapter (peft files) to a folder with a model card from its metrics."""
     from escagent.train.card import ship as ship_run
 
     try:
-        typer.echo(str(ship_run(run, to)))
+        typer.echo(str(ship_run(run, out)))
     except FileNotFoundError as err:
         typer.echo(str(err), err=True)
         raise typer.Exit(2) from None

@@ -1,6 +1,6 @@
 """Shipping a trained adapter: the peft files plus a model card written from the run's records.
 
-``escagent train ship RUN --to FOLDER`` copies ``RUN/adapter`` (``adapter_config.json``,
+``escagent train ship RUN --out FOLDER`` copies ``RUN/adapter`` (``adapter_config.json``,
 ``adapter_model.safetensors``) and writes ``README.md`` from ``RUN/metrics.json``, which holds the
 data file's manifest summary (its command, conditions, counts) and every training setting: the
 card states only what the run recorded, including what the adapter never saw.

@@ -121,6 +121,7 @@ EQUIVALENT = [
         ["-o", "d.jsonl", "--env-steps", "9"],
         ["-o", "d.jsonl", "--max-steps", "9"],
     ),
+    (("train", "ship"), ["runs/p", "--to", "out/p"], ["runs/p", "-o", "out/p"]),
     (("levels", "show"), ["lvl_1", "--seed", "2"], ["--level", "lvl_1", "--seed", "2"]),
     (("levels", "show"), ["--png", "x.png", "lvl_2"], ["--png", "x.png", "-l", "lvl_2"]),
 ]
@@ -139,7 +140,7 @@ def test_no_command_lists_an_old_spelling_in_its_help() -> None:
         opts = {o for p in command.params for o in getattr(p, "opts", [])}
         legacy = set(getattr(command, "old_spellings", ()))
         assert not legacy & opts, path  # an accepted old spelling is no option of the command
-        hidden = opts & {"--levels", "--output", "--save", "--db", "--export", "--json"}
+        hidden = opts & {"--levels", "--output", "--save", "--db", "--export", "--json", "--to"}
         assert not hidden, (path, hidden)
         assert "--env-steps" not in opts, path
         checked += 1
