@@ -503,8 +503,13 @@ def check_outputs(
     if cache is not None:
         output_file(cache, "--cache")
     if png is not False:
-        default = Path("out") / f"run-{agent}-{Path(level).stem}.png"
-        output_file(png if isinstance(png, Path) else default, "--png")
+        output_file(png if isinstance(png, Path) else default_png(agent, level, save), "--png")
+
+
+def default_png(agent: str, level: str, save: Path | None) -> Path:
+    """Where the run's picture goes without ``--png``: in the ``--out`` folder when there is one
+    (a run told where to save writes nothing elsewhere), else in ``out/``."""
+    return (save if save is not None else Path("out")) / f"run-{agent}-{Path(level).stem}.png"
 
 
 def with_cache(
@@ -576,7 +581,7 @@ def run(
     png: Path | None = typer.Option(
         None,
         help="Where to save the start and final states side by side (default: "
-        "out/run-AGENT-LEVEL.png).",
+        "run-AGENT-LEVEL.png in the --out folder, else in out/).",
     ),
     no_png: bool = typer.Option(False, "--no-png", help="Do not save a picture."),
     record_file: Path | None = typer.Option(
@@ -661,7 +666,7 @@ def run(
             failed.append(f"could not write the record to {target} ({err})")
     picture = None
     if not no_png:
-        png_path = png or Path("out") / f"run-{agent}-{Path(level).stem}.png"
+        png_path = png or default_png(agent, level, save)
         picture = try_picture("PNG", lambda: start_end_png(level, record, png_path))
     if save is not None:
         from escagent.media import save_gif

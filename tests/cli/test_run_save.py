@@ -91,3 +91,20 @@ def test_a_record_path_that_fails_after_the_episode_prints_the_record_instead(
     start = result.stdout.index('{\n  "level"')
     record = json.loads(result.stdout[start:])
     assert record["level"] == "lvl_1" and record["llm_calls"] == 2
+
+
+def test_without_png_the_picture_goes_into_the_out_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A run told where to save (--out D) wrote its picture into ./out/ all the same."""
+    monkeypatch.chdir(tmp_path)
+    result = invoke("--agent", "oracle", "--level", "lvl_1", "--out", "D")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in (tmp_path / "D").iterdir()) == [
+        "episode.gif",
+        "record.json",
+        "run-oracle-lvl_1.png",
+    ]
+    assert not (tmp_path / "out").exists()
+    assert invoke("--agent", "oracle", "--level", "lvl_1").exit_code == 0
+    assert (tmp_path / "out" / "run-oracle-lvl_1.png").is_file()  # no --out: out/ as before
