@@ -74,6 +74,11 @@ class MemoryPlace:
             self._private = MemoryStore(IN_MEMORY)
         return self._private
 
+    def forget(self) -> None:
+        """Drop the private in-memory database, so the next episode starts from an empty one (a
+        sweep's episodes are independent of which worker played what before); a file is kept."""
+        self._private = None
+
     def describe(self, name: str) -> str:
         """One line for the user: which memory this run reads and writes, and where."""
         path = self.path

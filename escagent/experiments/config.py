@@ -33,7 +33,10 @@ level and seed, ``single-shot`` once per level, seed, model, prompt, encoding an
 (carrying the agent's memory); string options may then use ``{run_dir}`` (the folder of the sweep
 database), ``{chain}`` (a stable id of the chain) and ``{key}`` (the episode's key), e.g.
 ``memory_db: "{run_dir}/memory/{chain}.sqlite"``. Outside a curriculum ``{chain}`` is the episode's
-key, so every episode gets its own memory.
+key, so every episode gets its own memory. A memory agent given no ``memory_db`` starts every
+episode, curriculum steps included, from an empty private memory (the workers reuse agent objects,
+and an episode must not depend on what its worker played before): a curriculum carries memory
+only in a ``memory_db`` file.
 
 A model's ``servers`` are not part of an episode's identity (its key): an episode moved to another
 server is the same episode. Each server runs at most ``max_concurrency`` episodes at once (fewer

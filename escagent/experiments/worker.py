@@ -28,6 +28,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
+from escagent.agents.memory_place import MemoryPlace
 from escagent.types import EpisodeRecord
 
 from .grid import Cell, resolve_options
@@ -210,7 +211,11 @@ class CellRunner:
                 prepare_memory(options, cell.position)
             elif owned_memory(cell.options):
                 prepare_memory(options, 0)  # a memory of its own: a rerun starts from the same
-            record = self.agent(cell, options).run(cell.level, seed=cell.seed)
+            agent = self.agent(cell, options)
+            place = getattr(agent, "place", None)  # a memory agent's MemoryPlace
+            if isinstance(place, MemoryPlace):
+                place.forget()  # a private memory does not outlive its episode in a sweep
+            record = agent.run(cell.level, seed=cell.seed)
         except BackendUnavailable as err:
             return "failed", {"kind": "backend_unavailable", "reason": str(err)}
         except Exception as err:

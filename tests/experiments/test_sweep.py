@@ -199,3 +199,26 @@ def test_a_dying_worker_is_recorded_and_replaced(tmp_path: Path) -> None:
     assert store.count() == 6 and {r["level"] for r in store.episodes()} == {"lvl_1", "lvl_5"}
     assert set(store.failure_counts().values()) == {1}
     store.close()
+
+
+def test_an_episode_does_not_inherit_its_workers_private_memory(tmp_path: Path) -> None:
+    """Workers reuse agent objects; a memory agent without memory_db carried its private memory
+    from one episode to the next, so the same cell played 58 steps fresh and 26 after itself."""
+    from escagent.experiments.grid import Cell
+    from escagent.experiments.worker import CellRunner
+
+    def played(runner: CellRunner, seed: int) -> dict[str, object]:
+        cell = Cell("e", "explorer", "explorer", {}, "lvl_3", seed, {}, key=f"k{seed}")
+        status, out = runner.play(cell, 0)
+        assert status == "done", out
+        record = json.loads(out["row"]["record"])
+        record.pop("seconds")
+        record["config"].pop("run_id")  # random per run, as in the provenance below
+        for verified in record["extra"]["gold_verified_at"]:
+            verified.pop("run_id")
+        return record
+
+    worker = CellRunner(str(tmp_path), set(), 0)
+    first = played(worker, 0)
+    assert played(worker, 1)["extra"]["tests"]  # the next episode tests again: nothing carried
+    assert played(worker, 0) == first == played(CellRunner(str(tmp_path), set(), 1), 0)
