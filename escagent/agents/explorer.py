@@ -151,9 +151,13 @@ class _Run:
                 return "no test left and no plan to the goal with what was verified"
             before = len(self.actions)
             self._execute(model, found)
+            pre = (found.predicted[-2] if len(found.predicted) > 1 else belief) or belief
             if len(self.actions) == before and found.key is not None and not found.goal:
-                pre = found.predicted[-2] if len(found.predicted) > 1 else belief
-                self.seeker.banned.add((found.key, (pre or belief).key(), found.moves[-1]))
+                self.seeker.banned.add((found.key, pre.key(), found.moves[-1]))
+            elif found.key is not None and not found.goal and not any(found.assumed):
+                after = Model(self.geo, Knowledge.of(self.mem.verified()))
+                now = Belief.of(snapshot(self.env))
+                self.order.showed_nothing(after, found.key, pre, found.moves[-1], now)
         if self.truncated and not self.completed:
             return "step budget used up"
         return None

@@ -45,6 +45,7 @@ from .believed import (
     search,
 )
 from .reachable import unreachable
+from .spoil import CrateGuard
 
 #: Test classes, in the order they are tried (see the module docstring).
 PLAIN, RELEASE, PICKUP, ABSORB, CARRY_INTO_PICKUP, CARRY_WALK, TRANSFER = range(7)
@@ -53,6 +54,8 @@ KEY_DOOR_PUSH, KEY_CRATE_PUSH = 7, 8
 #: way of moving that crate afterwards (a key crate that cannot move opens nothing).
 _MAKES_KEY_CRATE = frozenset({ABSORB, TRANSFER})
 _STUCK_COST = 30
+#: How often a test that showed nothing is asked again elsewhere (:meth:`TestOrder.showed_nothing`).
+VOID_RETRIES = 3
 
 
 class TestOrder:
@@ -73,6 +76,9 @@ class TestOrder:
         self.unreached: dict[Situation, frozenset[Any]] = {}
         #: (situation, belief key, move) instances not to plan (e.g. found unsafe).
         self.banned: set[tuple[Situation, tuple[bytes, bytes, int, str | None], Move]] = set()
+        #: (situation, cells, move) instances that were run and showed nothing (see
+        #: :meth:`showed_nothing`).
+        self.void: set[tuple[Situation, bytes, Move]] = set()
 
     def next_test(self, model: Model, belief: Belief) -> Found | None:
         """The nearest test of the best class that can be reached; situations a search finds
@@ -82,7 +88,7 @@ class TestOrder:
         situations = possible_situations(model, belief)
         wanted = {k: r for k in situations if (r := self.rank(model, k)) is not None}
         hopeless = unreachable(model.k, belief, wanted)
-        prune = _dead_crates(model, belief)
+        prune = _either(_dead_crates(model, belief), guard := CrateGuard.of(model, belief))
         for cls in sorted(set(wanted.values())):
             keys = {k for k, r in wanted.items() if r == cls}
             if keys <= hopeless:  # its search would spend its whole budget and find nothing
@@ -93,7 +99,11 @@ class TestOrder:
             ) -> tuple[int, int] | None:
                 if key not in keys or (self.banned and (key, b.key(), m) in self.banned):
                     return None
+                if self.void and (key, b.cells, m) in self.void:
+                    return None
                 if isinstance(key, Release) and not _reversible(model, b, m):
+                    return None
+                if guard is not None and not guard.test_ok(key, b, m):
                     return None
                 if cls in _MAKES_KEY_CRATE:
                     return cls, _STUCK_COST * (2 - min(2, _mobility(model, b, m.cell)))
@@ -116,6 +126,24 @@ class TestOrder:
             else:
                 self.tried |= keys  # out of budget: given up for this episode
         return None
+
+    def showed_nothing(
+        self, model: Model, key: Situation, before: Belief, move: Move, after: Belief
+    ) -> bool:
+        """After the walk or push test ``key`` was run at ``move`` from ``before``: when
+        nothing changed (``after`` has the same cells) and ``model`` (the memory after it)
+        still cannot predict the situation (walking into a crate at the grid's edge: nothing
+        moves, and the memory learns nothing), the test is wanted again elsewhere, that
+        instance never again, up to :data:`VOID_RETRIES` times per situation; whether it was."""
+        if not isinstance(key, Walk | Push) or after.cells != before.cells:
+            return False
+        if not _unpredicted(model, key):
+            return False
+        if sum(v[0] == key for v in self.void) >= VOID_RETRIES:
+            return False
+        self.tried.discard(key)
+        self.void.add((key, before.cells, move))
+        return True
 
     def readmit(self, model: Model) -> bool:
         """Ask again for the situations proved out of reach with fewer verified rules than
@@ -148,6 +176,18 @@ class TestOrder:
         if key in self.tried or key in self.unreached:
             return None
         return _RANKS[type(key)](model, key)
+
+
+def _unpredicted(model: Model, key: Situation) -> bool:
+    """Whether no verified rule predicts ``key``."""
+    k = model.k
+    if isinstance(key, Walk):
+        return k.walk(key.target, key.carrying) is None
+    if isinstance(key, Push):
+        return key.mover not in k.pushable or k.push(key.mover, key.target, key.carrying) is None
+    if isinstance(key, Press):
+        return not k.doors_on_press(key.mover, key.button, True)
+    return not k.doors_on_release(key.mover, key.button)
 
 
 def _no_test(key: Situation, b: Belief, m: Move) -> tuple[int, int] | None:
@@ -306,6 +346,15 @@ def _test_heuristic(model: Model, start: Belief, keys: set[Situation]) -> Any:
         return 2 * max(0, dist[b.agent] - 1)
 
     return h
+
+
+def _either(dead: Any, guard: CrateGuard | None) -> Any:
+    """One prune from the dead-crate test and the guard's (either may be absent)."""
+    if guard is None:
+        return dead
+    if dead is None:
+        return guard.spoiled
+    return lambda b: dead(b) or guard.spoiled(b)
 
 
 def _dead_crates(model: Model, start: Belief) -> Any:

@@ -90,6 +90,25 @@ def test_seek_solves_layouts_the_fixed_order_spoils(level: Level, first: str) ->
     assert record.extra["strategy"] == "seek"
 
 
+@pytest.mark.parametrize("level", [DISTRACTOR, TWO_BUTTONS, "generated:test-crate_button/003"])
+def test_the_fixed_order_keeps_the_crates_it_needs(level: Level | str) -> None:
+    """The crate guard (``planning/spoil.py``): the survey's tests never leave fewer crates that
+    can reach a button than it needs (it used to spoil the distractor and two-buttons rooms, and
+    push the generated level's only crate against the wall by walking into it)."""
+    record = ExplorerAgent().run(level, seed=0)
+    assert record.completed, (record.error, record.plan)
+    assert record.memory_result.world_model_precision == 1.0
+    assert "walk orange floor" in record.tests and "push orange pink floor" in record.tests
+
+
+def test_a_walk_that_moved_nothing_is_tried_again_elsewhere() -> None:
+    """The level's nearest crate stands at the grid's edge: walking into it moves nothing and
+    verifies nothing, so the walk is asked again at another crate (it used to end the tests)."""
+    record = ExplorerAgent().run("generated:test-false_wall+crate_button/000", seed=0)
+    assert record.completed, (record.error, record.plan)
+    assert record.tests[3:5] == ["walk orange floor", "walk orange floor"]
+
+
 def test_the_fixed_order_loses_the_crate_in_the_gap() -> None:
     """The case the seeker exists for: the survey pushes the crate into the brown gap."""
     record = ExplorerAgent().run(CRATE_GAP, seed=0)
@@ -170,11 +189,6 @@ def test_seek_solves_most_random_small_rooms(
     assert all(_replay_completes(record, level) for level, record in small_runs if record.completed)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known failure: in one room (small_21) the fixed-order fallback pushes the crate onto "
-    "floor where it is lost, and the safety check's bounded searches do not prove it",
-)
 def test_never_spoils_a_solvable_level_while_a_safe_test_is_left(
     small_runs: list[tuple[Level, EpisodeRecord]],
 ) -> None:

@@ -8,7 +8,18 @@ from escagent.memory.knowledge import Knowledge
 from escagent.memory.percept import snapshot
 from escagent.memory.rules import parse_rule
 
-from escagent.planning.believed import Belief, Geometry, Model, Press, Push, Release, Walk, search
+from escagent.planning.believed import (
+    CODE,
+    Belief,
+    Geometry,
+    Model,
+    Move,
+    Press,
+    Push,
+    Release,
+    Walk,
+    search,
+)
 from escagent.planning.probes import TestOrder, possible_situations
 
 from .planning_levels import level_from_rows
@@ -59,3 +70,28 @@ def test_a_pushable_crate_offers_pushes_and_the_goal_is_planned_through_known_fl
     plan = TestOrder().goal_plan(model, belief)
     assert plan is not None and plan.goal and plan.key == Walk("green", None)
     assert search(model, belief, lambda key, b, m: None) is None  # no wanted test: no plan
+
+
+def test_a_test_that_showed_nothing_is_wanted_again_elsewhere() -> None:
+    """Walking into a crate at the grid's edge moves nothing and verifies nothing: the walk is
+    asked again at another instance (a few times at most), never at that one."""
+    model, belief = _world(ROOM, ["blocks(grey)"])
+    order = TestOrder()
+    key = Walk("orange", None)
+    crate = belief.cells.index(CODE["orange"])
+    moves = [Move(crate, d, model.geo.step[(d + 2) % 4][crate]) for d in range(4)]
+    order.tried.add(key)
+    assert order.showed_nothing(model, key, belief, moves[0], belief)
+    assert key not in order.tried and (key, belief.cells, moves[0]) in order.void
+    found = order.next_test(model, belief)
+    assert found is not None and found.key == key and found.moves[-1] != moves[0]
+    for m in moves[1:3]:
+        order.tried.add(key)
+        assert order.showed_nothing(model, key, belief, m, belief)
+    order.tried.add(key)
+    assert not order.showed_nothing(model, key, belief, moves[3], belief)  # three retries at most
+    moved = Belief(bytes(reversed(belief.cells)), belief.under, belief.agent, None)
+    assert not TestOrder().showed_nothing(model, key, belief, moves[0], moved)  # it did something
+    known = Model(model.geo, Knowledge.of([parse_rule("pushable(orange)")]))
+    assert "pushable(orange)" in {r.text for r in known.k.rules}
+    assert not TestOrder().showed_nothing(known, key, belief, moves[0], belief)  # it verified
