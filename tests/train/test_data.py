@@ -133,7 +133,9 @@ def test_the_reply_matches_the_embedded_grammar_and_prompt_format() -> None:
 
 
 def test_dropped_episodes_are_counted_with_their_reason() -> None:
-    level = training_levels(["crate_button"], ["10x10"], 1, 3)[0]
+    # a level the explorer expert cannot finish from an empty memory (seed 3's it solves since
+    # the crate guard of planning/spoil.py)
+    level = training_levels(["crate_button"], ["10x10"], 1, 5)[0]
     examples, why = play(level, "none", 2, 0, llm_calls=60, env_steps=600)
     assert examples == [] and why.startswith("expert stuck")
     examples, why = play(level, "gold", 2, 0, llm_calls=60, env_steps=600)
