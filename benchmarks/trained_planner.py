@@ -8,7 +8,8 @@ Rows (:data:`ROWS`) share one budget (300 environment steps, 6 planner calls, on
 reply under ``--actions choices``): the trained planner (the shipped LoRA adapter on the embedded
 Gemma 3 270M, ``--backend-opt adapter=NAME``) under feedback and discovery, the same model
 single-shot with the thesis prompt, the untrained Gemma under the same loop, the random-choice
-planner, the LLM-free explorer and the oracle. Per row: solved with a 95% Wilson interval, median
+planner, a script that always answers option 1 (``always-first``: the menu's top-ranked option),
+the LLM-free explorer and the oracle. Per row: solved with a 95% Wilson interval, median
 seconds per planner decision (LLM-call latency), and McNemar's exact test of each row against the
 random-choice planner on the same (level, seed) pairs, plus the trained planner's single-shot vs
 feedback and discovery (world model) vs feedback contrasts.
@@ -59,15 +60,31 @@ def rows(adapter: str) -> dict[str, tuple[str, dict[str, Any]]]:
         "gemma-feedback": ("feedback", {**_LOOP, **base}),
         "gemma-discovery": ("discovery", {**_LOOP, **base, **_MEMORY}),
         "random-choices": ("feedback", {**_LOOP, "backend": "random"}),
+        "always-first": ("feedback", {**_LOOP, "backend": ALWAYS_FIRST}),
         "explorer": ("explorer", {**_MEMORY, "max_steps": 300}),
         "oracle": ("oracle", {}),
     }
+
+
+#: The ``always-first`` row's backend: a script answering option 1 on every turn (built fresh
+#: per episode): what a planner that never reads the prompt scores through the ranked menu.
+ALWAYS_FIRST = "always-first"
+
+
+def _built(options: dict[str, Any]) -> dict[str, Any]:
+    if options.get("backend") != ALWAYS_FIRST:
+        return options
+    from escagent.backends import ScriptedBackend
+
+    reply = {"choice": 1, "reasoning": "always the first option"}
+    return {**options, "backend": ScriptedBackend([reply] * options["llm_calls"])}
 
 
 CONTRASTS = [
     ("trained-feedback", "trained-single-shot"),
     ("trained-discovery", "trained-feedback"),
     ("trained-feedback", "gemma-feedback"),
+    ("trained-feedback", "always-first"),
 ]
 FLOOR = "random-choices"
 
@@ -117,7 +134,7 @@ def main() -> None:
                     continue
                 name, options = table[label]
                 started = time.perf_counter()
-                record = make_agent(name, **options).run(level, seed=seed)
+                record = make_agent(name, **_built(options)).run(level, seed=seed)
                 wall[label] += time.perf_counter() - started
                 outcomes[label][(level, seed)] = bool(record.completed)
                 latencies[label] += decision_seconds(record)
