@@ -9,7 +9,9 @@ Test order (the explorer's only prior knowledge): things that can be used up com
 level's only key is not spent before the door was tried without it. Order: empty-handed walks and
 pushes; pushing a crate off a button (only where it can be pushed back); walking into yellow;
 pushing into yellow; walks while carrying something (into another yellow first); pushes into
-crates while carrying; pushes into cyan; pushes of purple crates into anything else. A test that
+crates while carrying; pushes into cyan; pushes of purple crates into anything else; pushes
+while carrying into anything else, where the same push empty-handed is unknown too (a picked-up
+key cannot be put down, so they may be all that is left). A test that
 may make a key crate prefers a crate that can still be moved. It never pushes a crate onto the
 goal, and walks into the goal only to finish.
 """
@@ -49,7 +51,7 @@ from .spoil import CrateGuard
 
 #: Test classes, in the order they are tried (see the module docstring).
 PLAIN, RELEASE, PICKUP, ABSORB, CARRY_INTO_PICKUP, CARRY_WALK, TRANSFER = range(7)
-KEY_DOOR_PUSH, KEY_CRATE_PUSH = 7, 8
+KEY_DOOR_PUSH, KEY_CRATE_PUSH, CARRY_PUSH = 7, 8, 9
 #: Classes whose test may turn the pushed crate into a key crate, and the extra cost per blocked
 #: way of moving that crate afterwards (a key crate that cannot move opens nothing).
 _MAKES_KEY_CRATE = frozenset({ABSORB, TRANSFER})
@@ -208,7 +210,11 @@ def _rank_push(model: Model, key: Push) -> int | None:
     if target == GOAL_COLOUR:
         return None
     if key.carrying is not None:
-        return TRANSFER if target in model.k.pushable or target in CRATE_COLOURS else None
+        if target in model.k.pushable or target in CRATE_COLOURS:
+            return TRANSFER
+        # the empty-handed push is unknown too: carrying may be all that is left (a key
+        # picked up cannot be put down), so it is asked last
+        return CARRY_PUSH if model.k.push(key.mover, target, None) is None else None
     if target == KEY_COLOUR:
         return ABSORB
     if target == KEY_DOOR_COLOUR:

@@ -109,6 +109,16 @@ def test_a_walk_that_moved_nothing_is_tried_again_elsewhere() -> None:
     assert record.tests[3:5] == ["walk orange floor", "walk orange floor"]
 
 
+def test_pushes_while_carrying_are_asked_when_the_key_cannot_be_put_down() -> None:
+    """On the way to a test the agent picks up the level's second key and carries it from
+    then on: the empty-handed pushes are out of reach, so the same pushes carrying the key are
+    asked instead (last of all); they used to be asked only into crates, and the tests ended."""
+    record = ExplorerAgent().run("generated:test-crate_button+key_keydoor/008", seed=0)
+    assert record.completed, (record.error, record.plan)
+    assert "push orange pink yellow" in record.tests
+    assert "push orange pink floor" not in record.tests
+
+
 def test_the_fixed_order_loses_the_crate_in_the_gap() -> None:
     """The case the seeker exists for: the survey pushes the crate into the brown gap."""
     record = ExplorerAgent().run(CRATE_GAP, seed=0)
