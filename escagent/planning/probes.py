@@ -47,7 +47,7 @@ from .believed import (
     search,
 )
 from .reachable import unreachable
-from .spoil import CrateGuard
+from .spoil import CrateGuard, pushable_to
 
 #: Test classes, in the order they are tried (see the module docstring).
 PLAIN, RELEASE, PICKUP, ABSORB, CARRY_INTO_PICKUP, CARRY_WALK, TRANSFER = range(7)
@@ -370,20 +370,8 @@ def _dead_crates(model: Model, start: Belief) -> Any:
     buttons = [i for i in range(len(start.cells)) if pink in (start.cells[i], start.under[i])]
     if not buttons or not model.k.pushable:
         return None
-    steps = model.geo.step
-    blocked = [_static_obstacle(model, start.cells[i]) for i in range(len(start.cells))]
-    live = set(buttons)
-    todo = list(buttons)
-    while todo:
-        t = todo.pop()
-        for d in range(4):
-            back = (d + 2) % 4
-            c = steps[back][t]  # the crate came from c, pushed in direction d
-            a = steps[back][c] if c >= 0 else -1  # by an agent standing at a
-            if c < 0 or a < 0 or c in live or blocked[c] or blocked[a]:
-                continue
-            live.add(c)
-            todo.append(c)
+    free = [not _static_obstacle(model, start.cells[i]) for i in range(len(start.cells))]
+    live = pushable_to(model, buttons, free)
     live_mask = sum(1 << (8 * i) for i in live)
     need = len(buttons)
 

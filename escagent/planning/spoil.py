@@ -104,9 +104,15 @@ def _live_cells(
             free[i] = start.under[i] in free_codes
     if freed >= 0:
         free[freed] = True
+    return pushable_to(model, buttons, free)
+
+
+def pushable_to(model: Model, targets: list[int], free: list[bool]) -> set[int]:
+    """The cells a crate could be pushed from onto one of ``targets``: reverse pushes from every
+    target, each needing the crate's cell and the pushing agent's cell to be ``free``."""
     steps = model.geo.step
-    live = set(buttons)
-    todo = list(buttons)
+    live = set(targets)
+    todo = list(targets)
     while todo:
         t = todo.pop()
         for d in range(4):
