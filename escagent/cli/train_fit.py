@@ -66,7 +66,8 @@ def fit(
     except (TrainUnavailable, DataError) as err:
         typer.echo(str(err), err=True)
         raise typer.Exit(2) from None
-    from escagent.train.fit import FitConfig, FitError
+    from escagent.train.examples import FitError
+    from escagent.train.fit import FitConfig
     from escagent.train.fit import fit as run_fit
 
     try:

@@ -67,7 +67,8 @@ def iterate(
     except (TrainUnavailable, DataError) as err:
         typer.echo(str(err), err=True)
         raise typer.Exit(2) from None
-    from escagent.train.fit import FitConfig, FitError
+    from escagent.train.examples import FitError
+    from escagent.train.fit import FitConfig
     from escagent.train.iterate import iterate as run_rounds
 
     try:

@@ -13,7 +13,7 @@ from typing import Any
 from escagent.backends.base import ChatMessage
 from escagent.backends.chat_text import gemma_prompt
 
-from .fit import CHOICE_PREFIX, digit_ids
+from .examples import CHOICE_PREFIX, digit_ids
 
 
 def choose(model: Any, tokenizer: Any, messages: list[ChatMessage], count: int) -> int:

@@ -22,6 +22,9 @@ the data's levels, chosen from the seed), before training and at every checkpoin
 it when started again with the same data and settings; everything is deterministic from the seed.
 The final adapter is a plain peft directory ``OUT/adapter`` (``adapter_config.json`` and
 ``adapter_model.safetensors``), with ``OUT/metrics.json`` beside it.
+
+The examples as token ids live in :mod:`.examples`, the two-part model and the loss in
+:mod:`.stack`.
 """
 
 from __future__ import annotations
@@ -31,26 +34,29 @@ import json
 import math
 import random
 import time
-from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from escagent.backends.base import ChatMessage
-from escagent.backends.chat_text import END_OF_TURN, gemma_prompt
 from escagent.types import TrainExample
+
+from .examples import (
+    Encoded,
+    FitError,
+    batches,
+    choice_weights,
+    digit_ids,
+    encode,
+    end_ids,
+    schedule,
+    split_levels,
+)
+from .stack import LowerCache, Stack, baselines, batch_loss, evaluate
 
 #: Every projection of a Gemma decoder layer (what llama.cpp's LoRA format can hold).
 ALL_PROJECTIONS = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj")
-#: The reply text before the chosen number (see :func:`escagent.train.teacher.reply_text`).
-CHOICE_PREFIX = '{"choice": '
-
-
-class FitError(ValueError):
-    """Settings or data that cannot be trained on; says what to change."""
 
 
 class FitConfig(BaseModel):
@@ -92,248 +98,6 @@ class FitConfig(BaseModel):
         "0 keeps the data's mix, 1 gives every chosen number the same total weight (so always "
         "answering the most frequent number stops being the optimum).",
     )
-
-
-@dataclass
-class Encoded:
-    """An example as token ids: the prompt (with BOS) and the reply (with the end of turn)."""
-
-    prompt: list[int]
-    reply: list[int]
-    choice: int
-    options: int
-    level: str
-    choice_at: int  # index of the chosen number's first token in ``reply``
-    weight: float = 1.0  # the example's weight in the loss (see ``FitConfig.balance``)
-
-    @property
-    def length(self) -> int:
-        return len(self.prompt) + len(self.reply) - 1
-
-    def key(self) -> str:
-        return hashlib.sha256(json.dumps([self.prompt, self.reply]).encode()).hexdigest()[:24]
-
-
-def encode(example: TrainExample, tokenizer: Any) -> Encoded:
-    """Token ids of an example, exactly as llama.cpp tokenises the prompt and its reply."""
-    messages = [ChatMessage.model_validate(m) for m in example.messages]
-    prompt = tokenizer(gemma_prompt(messages), add_special_tokens=False)["input_ids"]
-    prompt = [tokenizer.bos_token_id, *prompt]
-    reply = tokenizer(example.reply + END_OF_TURN, add_special_tokens=False)["input_ids"]
-    prefix = tokenizer(CHOICE_PREFIX, add_special_tokens=False)["input_ids"]
-    if reply[: len(prefix)] != prefix:
-        raise FitError(
-            f"a reply of level {example.level} does not start with {CHOICE_PREFIX!r}: the data "
-            "must be one-choice replies of the choices interface (escagent train data)"
-        )
-    return Encoded(prompt, reply, example.choice, example.options, example.level, len(prefix))
-
-
-def choice_weights(choices: Sequence[int], balance: float) -> list[float]:
-    """Example weights ``count(choice) ** -balance``, scaled to mean 1 (``balance`` 0: all 1)."""
-    if not choices:
-        return []
-    counts = Counter(choices)
-    raw = [counts[c] ** -balance for c in choices]
-    scale = len(raw) / sum(raw)
-    return [w * scale for w in raw]
-
-
-def split_levels(levels: Sequence[str], fraction: float, seed: int) -> set[str]:
-    """The held-out levels: ``fraction`` of the distinct levels (at least one when there are two
-    or more and ``fraction`` > 0), drawn from the seed."""
-    names = sorted(set(levels))
-    if fraction <= 0 or len(names) < 2:
-        return set()
-    count = min(len(names) - 1, max(1, round(fraction * len(names))))
-    return set(random.Random(seed).sample(names, count))
-
-
-def batches(items: Sequence[Encoded], size: int) -> list[list[int]]:
-    """Indices of ``items`` grouped by length, ``size`` a group."""
-    order = sorted(range(len(items)), key=lambda i: (items[i].length, i))
-    return [order[k : k + size] for k in range(0, len(order), size)]
-
-
-def schedule(groups: int, steps: int, seed: int) -> list[int]:
-    """The group trained at each step: every group once per epoch, epochs shuffled from the
-    seed (so step ``s`` trains the same group in a resumed run)."""
-    out: list[int] = []
-    epoch = 0
-    while len(out) < steps:
-        order = list(range(groups))
-        random.Random(f"{seed}:{epoch}").shuffle(order)
-        out.extend(order)
-        epoch += 1
-    return out[:steps]
-
-
-class Stack:
-    """The decoder of the loaded model run in two parts: the frozen lower layers and the top."""
-
-    def __init__(self, model: Any, top_layers: int) -> None:
-        self.causal = model
-        self.text = model.model
-        self.config = self.text.config
-        self.layers = self.config.num_hidden_layers
-        if not 1 <= top_layers < self.layers:
-            raise FitError(f"top_layers must be 1..{self.layers - 1}, got {top_layers}")
-        self.split = self.layers - top_layers
-
-    def _run(self, hidden: Any, mask: Any, lo: int, hi: int) -> Any:
-        import torch
-        from transformers.masking_utils import (
-            create_causal_mask,
-            create_sliding_window_causal_mask,
-        )
-
-        positions = torch.arange(hidden.shape[1]).unsqueeze(0)
-        kwargs = {
-            "config": self.config,
-            "inputs_embeds": hidden,
-            "attention_mask": mask,
-            "cache": None,
-            "position_ids": positions,
-        }
-        masks = {
-            "full_attention": create_causal_mask(**kwargs),
-            "sliding_attention": create_sliding_window_causal_mask(**kwargs),
-        }
-        kinds = self.config.layer_types
-        rotary = {t: self.text.rotary_emb(hidden, positions, t) for t in set(kinds[lo:hi])}
-        for i in range(lo, hi):
-            hidden = self.text.layers[i](
-                hidden,
-                attention_mask=masks[kinds[i]],
-                position_embeddings=rotary[kinds[i]],
-                position_ids=positions,
-                cache=None,
-            )
-        return hidden
-
-    def lower(self, ids: list[int]) -> Any:
-        """The frozen layers' output for one sequence, ``[1, T, H]`` (no gradients)."""
-        import torch
-
-        with torch.no_grad():
-            hidden = self.text.embed_tokens(torch.tensor([ids]))
-            return self._run(hidden, None, 0, self.split)
-
-    def top_logits(self, hidden: Any, mask: Any, positions: Any) -> Any:
-        """Logits at ``positions`` (``[N, 2]`` batch/position pairs) after the top layers."""
-        out = self.text.norm(self._run(hidden, mask, self.split, self.layers))
-        picked = out[positions[:, 0], positions[:, 1]]
-        logits = self.causal.lm_head(picked)
-        cap = getattr(self.config, "final_logit_softcapping", None)
-        if cap:
-            import torch
-
-            logits = torch.tanh(logits / cap) * cap
-        return logits
-
-
-class LowerCache:
-    """The frozen layers' outputs, one file per example (``OUT/lower``), so a resumed run and
-    every epoch after the first skip them."""
-
-    def __init__(self, folder: Path, stack: Stack, tag: str) -> None:
-        self.folder = folder
-        self.stack = stack
-        self.tag = tag
-        folder.mkdir(parents=True, exist_ok=True)
-
-    def get(self, item: Encoded) -> Any:
-        import torch
-
-        path = self.folder / f"{self.tag}-{item.key()}.pt"
-        if path.is_file():
-            try:
-                return torch.load(path, weights_only=True)
-            except (OSError, RuntimeError, EOFError):
-                path.unlink(missing_ok=True)  # a file cut by a kill: compute it again
-        hidden = self.stack.lower(item.prompt + item.reply[:-1])[0]
-        partial = path.with_suffix(".part")
-        torch.save(hidden, partial)
-        partial.replace(path)
-        return hidden
-
-
-def batch_loss(
-    stack: Stack, cache: LowerCache, items: Sequence[Encoded], choice_weight: float = 1.0
-) -> tuple[Any, int, Any, float]:
-    """(weighted mean reply-token loss, reply tokens, logits ``[B, 2, V]`` at the chosen
-    number's first digit and the token after it, plain mean reply-token loss) of a batch. A
-    token's weight is its example's ``weight``, times ``choice_weight`` for the chosen number's
-    tokens."""
-    import torch
-
-    hiddens = [cache.get(item) for item in items]
-    width = max(h.shape[0] for h in hiddens)
-    dim = hiddens[0].shape[1]
-    batch = torch.zeros(len(items), width, dim)
-    mask = torch.zeros(len(items), width, dtype=torch.long)
-    pairs, targets, weights, choice_rows = [], [], [], []
-    for b, (item, hidden) in enumerate(zip(items, hiddens, strict=True)):
-        batch[b, : hidden.shape[0]] = hidden
-        mask[b, : hidden.shape[0]] = 1
-        start = len(item.prompt) - 1  # the position predicting the first reply token
-        digits = range(item.choice_at, item.choice_at + len(str(item.choice)))
-        for j, token in enumerate(item.reply):
-            pairs.append((b, start + j))
-            targets.append(token)
-            weights.append(item.weight * (choice_weight if j in digits else 1.0))
-        row = len(targets) - len(item.reply) + item.choice_at
-        choice_rows.append([row, row + 1])  # the first digit, and what follows it
-    logits = stack.top_logits(batch, mask, torch.tensor(pairs))
-    each = torch.nn.functional.cross_entropy(logits, torch.tensor(targets), reduction="none")
-    w = torch.tensor(weights)
-    loss = (each * w).sum() / w.sum()
-    plain = float(each.detach().mean())
-    return loss, len(targets), logits[torch.tensor(choice_rows)].detach(), plain
-
-
-def digit_ids(tokenizer: Any) -> dict[str, int]:
-    """Token id of each digit (Gemma's tokenizer splits numbers into digits)."""
-    out = {}
-    for d in "0123456789":
-        ids = tokenizer(d, add_special_tokens=False)["input_ids"]
-        if len(ids) != 1:
-            raise FitError(f"the tokenizer does not write the digit {d} as one token")
-        out[d] = ids[0]
-    return out
-
-
-def end_ids(tokenizer: Any) -> list[int]:
-    """The tokens that may end the number under the reply grammar (as :mod:`.decide` allows)."""
-    return [tokenizer(c, add_special_tokens=False)["input_ids"][0] for c in (",", "}")]
-
-
-def predicted_choices(
-    logits: Any, items: Sequence[Encoded], digits: dict[str, int], ends: Sequence[int]
-) -> list[int]:
-    """The number grammar-constrained greedy decoding writes, teacher forced (menus have at
-    most 99 options): the most likely first digit among the menu's numbers' first digits; if
-    that is the expert's, the most likely of "a digit continuing a menu number" and "the
-    number ends" (the token after the expert's first digit is exactly that position). When
-    the first digit differs from the expert's, its continuation is not computed and the
-    shortest menu number with that digit is reported (a miss either way)."""
-    out = []
-    for (first_row, next_row), item in zip(logits, items, strict=True):
-        numbers = [str(n) for n in range(1, item.options + 1)]
-        first = max(sorted({n[0] for n in numbers}), key=lambda d: float(first_row[digits[d]]))
-        expert = str(item.choice)
-        if first != expert[0]:
-            out.append(min(int(n) for n in numbers if n[0] == first))
-            continue
-        longer = sorted({n[1] for n in numbers if n[0] == first and len(n) > 1})
-        scores = {d: float(next_row[digits[d]]) for d in longer}
-        if first in numbers:
-            scores[""] = max(float(next_row[t]) for t in ends)
-        if not scores:
-            out.append(int(first))
-            continue
-        out.append(int(first + max(scores, key=lambda d: scores[d])))
-    return out
 
 
 class Metrics(BaseModel):
@@ -393,63 +157,6 @@ def prepare(
             "levels: make more data (escagent train data) or raise --max-tokens"
         )
     return train, heldout, sorted(held)
-
-
-class Eval(BaseModel):
-    """Held-out numbers of one evaluation: loss, how often the grammar-greedy (teacher-forced)
-    number is the expert's, and how often it is 1."""
-
-    loss: float
-    choice_accuracy: float
-    picks_one: float
-
-
-def evaluate(
-    stack: Stack,
-    cache: LowerCache,
-    items: Sequence[Encoded],
-    digits: dict[str, int],
-    ends: Sequence[int],
-    batch: int,
-) -> Eval | None:
-    """The held-out numbers over ``items`` (None without items)."""
-    import torch
-
-    if not items:
-        return None
-    total, tokens, picks = 0.0, 0, []
-    with torch.no_grad():
-        for group in batches(items, batch):
-            chosen = [items[i] for i in group]
-            _, n, choice_logits, plain = batch_loss(stack, cache, chosen)
-            total += plain * n
-            tokens += n
-            picks += predicted_choices(choice_logits, chosen, digits, ends)
-    ordered = [items[i] for group in batches(items, batch) for i in group]
-    hits = [p == e.choice for p, e in zip(picks, ordered, strict=True)]
-    return Eval(
-        loss=total / tokens,
-        choice_accuracy=sum(hits) / len(hits),
-        picks_one=sum(p == 1 for p in picks) / len(picks),
-    )
-
-
-def baselines(items: Sequence[Encoded], train: Sequence[Encoded]) -> dict[str, float]:
-    """What choosing without reading the prompt scores on the held-out decisions: always option
-    1, always the training data's most frequent number, always the held-out decisions' own most
-    frequent number (an upper bound for any constant answer), and a uniform random choice
-    (expected)."""
-    if not items:
-        return {}
-    held = Counter(e.choice for e in items)
-    common = Counter(e.choice for e in train).most_common(1)[0][0]
-    return {
-        "always_1": held[1] / len(items),
-        "train_majority": held[common] / len(items),
-        "train_majority_number": float(common),
-        "heldout_majority": held.most_common(1)[0][1] / len(items),
-        "uniform_random": sum(1 / e.options for e in items) / len(items),
-    }
 
 
 def fit(

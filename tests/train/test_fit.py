@@ -14,7 +14,8 @@ import pytest
 from escagent.backends.base import ChatMessage
 from escagent.train.data import collect
 from escagent.train.decide import choose
-from escagent.train.fit import FitConfig, FitError, encode, fit
+from escagent.train.examples import FitError, encode
+from escagent.train.fit import FitConfig, fit
 
 pytestmark = pytest.mark.slow
 

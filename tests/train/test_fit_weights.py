@@ -8,15 +8,9 @@ import pytest
 import torch
 from pydantic import ValidationError
 
-from escagent.train.fit import (
-    Encoded,
-    FitConfig,
-    FitError,
-    baselines,
-    choice_weights,
-    predicted_choices,
-    prepare,
-)
+from escagent.train.examples import Encoded, FitError, choice_weights
+from escagent.train.fit import FitConfig, prepare
+from escagent.train.stack import baselines, predicted_choices
 from escagent.types import TrainExample
 
 

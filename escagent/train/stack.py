@@ -1,0 +1,227 @@
+"""The packaged model run in two parts for training, and the loss and choice metrics at the reply.
+
+The lower decoder layers are frozen and see no adapter, so their output for an example is computed
+once and kept on disk (:class:`LowerCache`); a training step runs only the top layers
+(:class:`Stack`), and the 262k-vocabulary head only at the reply positions (:func:`batch_loss`).
+:func:`evaluate` and :func:`baselines` give the held-out numbers of ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel
+
+from .examples import Encoded, FitError, batches
+
+
+class Stack:
+    """The decoder of the loaded model run in two parts: the frozen lower layers and the top."""
+
+    def __init__(self, model: Any, top_layers: int) -> None:
+        self.causal = model
+        self.text = model.model
+        self.config = self.text.config
+        self.layers = self.config.num_hidden_layers
+        if not 1 <= top_layers < self.layers:
+            raise FitError(f"top_layers must be 1..{self.layers - 1}, got {top_layers}")
+        self.split = self.layers - top_layers
+
+    def _run(self, hidden: Any, mask: Any, lo: int, hi: int) -> Any:
+        import torch
+        from transformers.masking_utils import (
+            create_causal_mask,
+            create_sliding_window_causal_mask,
+        )
+
+        positions = torch.arange(hidden.shape[1]).unsqueeze(0)
+        kwargs = {
+            "config": self.config,
+            "inputs_embeds": hidden,
+            "attention_mask": mask,
+            "cache": None,
+            "position_ids": positions,
+        }
+        masks = {
+            "full_attention": create_causal_mask(**kwargs),
+            "sliding_attention": create_sliding_window_causal_mask(**kwargs),
+        }
+        kinds = self.config.layer_types
+        rotary = {t: self.text.rotary_emb(hidden, positions, t) for t in set(kinds[lo:hi])}
+        for i in range(lo, hi):
+            hidden = self.text.layers[i](
+                hidden,
+                attention_mask=masks[kinds[i]],
+                position_embeddings=rotary[kinds[i]],
+                position_ids=positions,
+                cache=None,
+            )
+        return hidden
+
+    def lower(self, ids: list[int]) -> Any:
+        """The frozen layers' output for one sequence, ``[1, T, H]`` (no gradients)."""
+        import torch
+
+        with torch.no_grad():
+            hidden = self.text.embed_tokens(torch.tensor([ids]))
+            return self._run(hidden, None, 0, self.split)
+
+    def top_logits(self, hidden: Any, mask: Any, positions: Any) -> Any:
+        """Logits at ``positions`` (``[N, 2]`` batch/position pairs) after the top layers."""
+        out = self.text.norm(self._run(hidden, mask, self.split, self.layers))
+        picked = out[positions[:, 0], positions[:, 1]]
+        logits = self.causal.lm_head(picked)
+        cap = getattr(self.config, "final_logit_softcapping", None)
+        if cap:
+            import torch
+
+            logits = torch.tanh(logits / cap) * cap
+        return logits
+
+
+class LowerCache:
+    """The frozen layers' outputs, one file per example (``OUT/lower``), so a resumed run and
+    every epoch after the first skip them."""
+
+    def __init__(self, folder: Path, stack: Stack, tag: str) -> None:
+        self.folder = folder
+        self.stack = stack
+        self.tag = tag
+        folder.mkdir(parents=True, exist_ok=True)
+
+    def get(self, item: Encoded) -> Any:
+        import torch
+
+        path = self.folder / f"{self.tag}-{item.key()}.pt"
+        if path.is_file():
+            try:
+                return torch.load(path, weights_only=True)
+            except (OSError, RuntimeError, EOFError):
+                path.unlink(missing_ok=True)  # a file cut by a kill: compute it again
+        hidden = self.stack.lower(item.prompt + item.reply[:-1])[0]
+        partial = path.with_suffix(".part")
+        torch.save(hidden, partial)
+        partial.replace(path)
+        return hidden
+
+
+def batch_loss(
+    stack: Stack, cache: LowerCache, items: Sequence[Encoded], choice_weight: float = 1.0
+) -> tuple[Any, int, Any, float]:
+    """(weighted mean reply-token loss, reply tokens, logits ``[B, 2, V]`` at the chosen
+    number's first digit and the token after it, plain mean reply-token loss) of a batch. A
+    token's weight is its example's ``weight``, times ``choice_weight`` for the chosen number's
+    tokens."""
+    import torch
+
+    hiddens = [cache.get(item) for item in items]
+    width = max(h.shape[0] for h in hiddens)
+    dim = hiddens[0].shape[1]
+    batch = torch.zeros(len(items), width, dim)
+    mask = torch.zeros(len(items), width, dtype=torch.long)
+    pairs, targets, weights, choice_rows = [], [], [], []
+    for b, (item, hidden) in enumerate(zip(items, hiddens, strict=True)):
+        batch[b, : hidden.shape[0]] = hidden
+        mask[b, : hidden.shape[0]] = 1
+        start = len(item.prompt) - 1  # the position predicting the first reply token
+        digits = range(item.choice_at, item.choice_at + len(str(item.choice)))
+        for j, token in enumerate(item.reply):
+            pairs.append((b, start + j))
+            targets.append(token)
+            weights.append(item.weight * (choice_weight if j in digits else 1.0))
+        row = len(targets) - len(item.reply) + item.choice_at
+        choice_rows.append([row, row + 1])  # the first digit, and what follows it
+    logits = stack.top_logits(batch, mask, torch.tensor(pairs))
+    each = torch.nn.functional.cross_entropy(logits, torch.tensor(targets), reduction="none")
+    w = torch.tensor(weights)
+    loss = (each * w).sum() / w.sum()
+    plain = float(each.detach().mean())
+    return loss, len(targets), logits[torch.tensor(choice_rows)].detach(), plain
+
+
+def predicted_choices(
+    logits: Any, items: Sequence[Encoded], digits: dict[str, int], ends: Sequence[int]
+) -> list[int]:
+    """The number grammar-constrained greedy decoding writes, teacher forced (menus have at
+    most 99 options): the most likely first digit among the menu's numbers' first digits; if
+    that is the expert's, the most likely of "a digit continuing a menu number" and "the
+    number ends" (the token after the expert's first digit is exactly that position). When
+    the first digit differs from the expert's, its continuation is not computed and the
+    shortest menu number with that digit is reported (a miss either way)."""
+    out = []
+    for (first_row, next_row), item in zip(logits, items, strict=True):
+        numbers = [str(n) for n in range(1, item.options + 1)]
+        first = max(sorted({n[0] for n in numbers}), key=lambda d: float(first_row[digits[d]]))
+        expert = str(item.choice)
+        if first != expert[0]:
+            out.append(min(int(n) for n in numbers if n[0] == first))
+            continue
+        longer = sorted({n[1] for n in numbers if n[0] == first and len(n) > 1})
+        scores = {d: float(next_row[digits[d]]) for d in longer}
+        if first in numbers:
+            scores[""] = max(float(next_row[t]) for t in ends)
+        if not scores:
+            out.append(int(first))
+            continue
+        out.append(int(first + max(scores, key=lambda d: scores[d])))
+    return out
+
+
+class Eval(BaseModel):
+    """Held-out numbers of one evaluation: loss, how often the grammar-greedy (teacher-forced)
+    number is the expert's, and how often it is 1."""
+
+    loss: float
+    choice_accuracy: float
+    picks_one: float
+
+
+def evaluate(
+    stack: Stack,
+    cache: LowerCache,
+    items: Sequence[Encoded],
+    digits: dict[str, int],
+    ends: Sequence[int],
+    batch: int,
+) -> Eval | None:
+    """The held-out numbers over ``items`` (None without items)."""
+    import torch
+
+    if not items:
+        return None
+    total, tokens, picks = 0.0, 0, []
+    with torch.no_grad():
+        for group in batches(items, batch):
+            chosen = [items[i] for i in group]
+            _, n, choice_logits, plain = batch_loss(stack, cache, chosen)
+            total += plain * n
+            tokens += n
+            picks += predicted_choices(choice_logits, chosen, digits, ends)
+    ordered = [items[i] for group in batches(items, batch) for i in group]
+    hits = [p == e.choice for p, e in zip(picks, ordered, strict=True)]
+    return Eval(
+        loss=total / tokens,
+        choice_accuracy=sum(hits) / len(hits),
+        picks_one=sum(p == 1 for p in picks) / len(picks),
+    )
+
+
+def baselines(items: Sequence[Encoded], train: Sequence[Encoded]) -> dict[str, float]:
+    """What choosing without reading the prompt scores on the held-out decisions: always option
+    1, always the training data's most frequent number, always the held-out decisions' own most
+    frequent number (an upper bound for any constant answer), and a uniform random choice
+    (expected)."""
+    if not items:
+        return {}
+    held = Counter(e.choice for e in items)
+    common = Counter(e.choice for e in train).most_common(1)[0][0]
+    return {
+        "always_1": held[1] / len(items),
+        "train_majority": held[common] / len(items),
+        "train_majority_number": float(common),
+        "heldout_majority": held.most_common(1)[0][1] / len(items),
+        "uniform_random": sum(1 / e.options for e in items) / len(items),
+    }
