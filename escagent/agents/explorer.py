@@ -25,6 +25,7 @@ from escagent.memory import Memory, StatusChange
 from escagent.memory.knowledge import Knowledge
 from escagent.memory.percept import snapshot
 from escagent.planning.believed import Belief, Found, Geometry, Model, Move, Situation
+from escagent.planning.direct import Direct
 from escagent.planning.paths import plan_path
 from escagent.planning.probes import TestOrder, passable_test
 from escagent.planning.seeker import Seeker
@@ -133,6 +134,7 @@ class _Run:
         self.retracted: list[str] = []
         self.order = TestOrder(agent.max_expansions)
         self.seeker = Seeker()
+        self.direct = Direct()
         self.done: set[tuple[Situation, tuple[bytes, bytes, int, str | None], Move]] = set()
         self.tested: list[Situation] = []
         self.turns: list[TurnRecord] = []
@@ -154,6 +156,7 @@ class _Run:
             pre = (found.predicted[-2] if len(found.predicted) > 1 else belief) or belief
             if len(self.actions) == before and found.key is not None and not found.goal:
                 self.seeker.banned.add((found.key, pre.key(), found.moves[-1]))
+                self.direct.banned.add((found.key, pre.key(), found.moves[-1]))
             elif found.key is not None and not found.goal and not any(found.assumed):
                 after = Model(self.geo, Knowledge.of(self.mem.verified()))
                 now = Belief.of(snapshot(self.env))
@@ -178,6 +181,15 @@ class _Run:
             self.order.readmit(model)
 
     def _survey(self, model: Model, belief: Belief) -> Found | None:
+        return self.order.next_test(model, belief)
+
+    def _direct(self, model: Model, belief: Belief) -> Found | None:
+        """The goal, or a hypothetical goal plan through a safe test, before the fixed order's
+        next test (:class:`~escagent.planning.direct.Direct`)."""
+        found = self.direct.next(self.order, model, belief)
+        if found is not None:
+            self.note = self.direct.note
+            return found
         return self.order.next_test(model, belief)
 
     def _seek(self, model: Model, belief: Belief) -> Found | None:
@@ -276,4 +288,5 @@ class _Run:
 STRATEGIES: dict[str, Callable[[_Run, Model, Belief], Found | None]] = {
     "survey": _Run._survey,
     "seek": _Run._seek,
+    "direct": _Run._direct,
 }

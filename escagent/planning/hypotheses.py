@@ -182,12 +182,30 @@ class Hypothetical(Model):
         self.test_cost = test_cost
         self.banned = banned if banned is not None else set()
         self.not_assumed = not_assumed if not_assumed is not None else set()
+        #: Colours an assumed walk may also pick up (see :meth:`outcomes`).
+        self.pickups: set[str] = set()
 
     def region(self, b: Belief) -> int:
         """The verified region, grown from the agent's cell even when it stands on a colour it
         only assumes passable."""
         agent = 1 << (8 * b.agent)
         return self.grow(agent, self.mask(b.cells, self.walk_table) | agent)
+
+    def outcomes(self, b: Belief, reg: int) -> list[tuple[int, Outcome]]:
+        """The interactions of :meth:`Model.outcomes`, and for each assumed walk into one of
+        the ``pickups`` colours empty-handed, also the other favourable outcome: picked up."""
+        out = super().outcomes(b, reg)
+        if not self.pickups or b.carrying is not None:
+            return out
+        extra: list[tuple[int, Outcome]] = []
+        for walk, o in out:
+            key = o.key
+            if o.assumed and isinstance(key, Walk) and key.target in self.pickups:
+                cells = bytearray(b.cells)
+                cells[o.move.cell] = 0
+                after = Belief(bytes(cells), b.under, o.move.cell, key.target)
+                extra.append((walk, Outcome(o.move, after, key, assumed=True)))
+        return out + extra
 
     def interact(self, b: Belief, m: Move) -> Outcome | None:
         o = super().interact(b, m)
@@ -307,15 +325,28 @@ def favourable_world(
     pushy: set[str] | None = None,
     test_cost: int = 4,
     banned: set[tuple[Situation, tuple[bytes, bytes, int, str | None], Move]] | None = None,
+    pickups: bool = False,
 ) -> Hypothetical:
     """The believed world of ``k`` whose open situations (but ``tested``) take their favourable
-    hypothesis; ``pushy``: unknown colours assumed pushable rather than passable."""
+    hypothesis; ``pushy``: unknown colours assumed pushable rather than passable.
+    ``pickups``: an unknown colour walked into empty-handed may also be picked up (a plan may
+    take either outcome), and what is picked up opens every colour not known to let it pass."""
     extra = [_rule(f"pushable({c})") for c in sorted(pushy or ())]
     assumed_k = Knowledge.of([*k.rules, *extra]) if extra else k
     view = Model(geo, assumed_k)
     still_open = possible_situations(view, b) - {tested}
     rules = [*extra, *assumed_rules(view, b, still_open, doors)]
-    return Hypothetical(geo, k, rules, test_cost, banned)
+    held: set[str] = set()
+    if pickups and b.carrying is None:
+        held = unknown_colours(k, b) - (pushy or set()) - {WALL_COLOUR}
+        present = {c for c in map(colour, set(b.cells)) if c is not None}
+        for u in sorted(held):
+            for c in sorted(present - {u, GOAL_COLOUR, WALL_COLOUR}):
+                if k.walk(c, u) is None and not k.passable(c) and c not in assumed_k.pushable:
+                    rules.append(_rule(f"opens(carrying {u}, {c})"))
+    world = Hypothetical(geo, k, rules, test_cost, banned)
+    world.pickups = held
+    return world
 
 
 def unknown_colours(k: Knowledge, b: Belief) -> set[str]:

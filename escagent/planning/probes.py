@@ -161,16 +161,20 @@ class TestOrder:
         """The situations proved out of reach with fewer verified rules than ``model`` has."""
         return [s for s, rules in self.unreached.items() if rules != model.k.rules]
 
-    def goal_plan(self, model: Model, belief: Belief, quick: bool = False) -> Found | None:
+    def goal_plan(
+        self, model: Model, belief: Belief, quick: bool = False, budget: int | None = None
+    ) -> Found | None:
         """The cheapest plan found to the goal over predicted interactions only (``quick``: with
-        a test search's budget instead of four times as much)."""
+        a test search's budget instead of four times as much; ``budget``: with that one)."""
+        if budget is None:
+            budget = self.max_expansions * (1 if quick else 4)
         return search(
             model,
             belief,
             _no_test,
             goal=True,
             heuristic=goal_distance(model, belief),
-            max_expansions=self.max_expansions * (1 if quick else 4),
+            max_expansions=budget,
         )
 
     def rank(self, model: Model, key: Situation) -> int | None:
