@@ -2,13 +2,15 @@
 of the world model it verified (precision and recall against the level's gold rules).
 
 Usage: .venv/bin/python benchmarks/explorer.py [-l lvl_1 -l lvl_3] [--seeds 10]
-       [--strategy survey|seek] [--small 20] [--out out.json]
+       [--strategy survey|seek|direct] [--known] [--small 20] [--out out.json]
 
 Two rows per level: ``fresh`` (an empty memory every episode) and ``curriculum`` (one memory
 carried along the levels in the order given, each level played once), over seeds 0..N-1 (the
-rows give solved/N and medians). ``steps/opt`` is the explorer's steps divided by the oracle's
-shortest plan for the same seed: the price of finding out the rules by acting instead of knowing
-them. ``solved`` carries its 95% Wilson interval; ``prediction`` is the event-prediction score of
+rows give solved/N and medians). ``--known`` adds a third, ``known``: the memory holds the
+levels' rules (the survey's curriculum over the levels, same seed, filled it first), and each
+level is played once on its own copy of that memory. ``steps/opt`` is the explorer's steps
+divided by the oracle's shortest plan for the same seed: the price of finding out the rules by
+acting instead of knowing them. ``solved`` carries its 95% Wilson interval; ``prediction`` is the event-prediction score of
 the episode's final world model: the share of interaction steps of two random-action traces of
 the level that its verified rules predict right (``memory.predict.prediction_summary``).
 ``--small N`` adds a ``small`` row: the first N oracle-solvable random 8x7 rooms of the seek
@@ -22,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import shutil
 import statistics
 import sys
 import tempfile
@@ -109,7 +112,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_levels(parser, DEFAULT_LEVELS)
     parser.add_argument("--seeds", type=int, default=1)
-    parser.add_argument("--strategy", default="survey", help="survey or seek")
+    parser.add_argument("--strategy", default="survey", help="survey, seek or direct")
+    parser.add_argument(
+        "--known", action="store_true", help="also play each level on the survey's filled memory"
+    )
     parser.add_argument("--small", type=int, default=0)
     parser.add_argument(
         "--generated", type=int, default=0, help="first N levels of each shipped test set"
@@ -140,6 +146,30 @@ def main() -> None:
     for lv in levels:
         raw += per_level[lv]
         lines.append(summary("curriculum", lv, per_level[lv]))
+    if args.known:
+        known: dict[str, list[dict[str, Any]]] = {lv: [] for lv in levels}
+        for seed in range(args.seeds):
+            with tempfile.TemporaryDirectory() as tmp:
+                filled = Path(tmp) / "filled" / "memory.db"
+                filled.parent.mkdir()
+                for i, lv in enumerate(levels):
+                    ExplorerAgent(memory_db=filled, memory="known", episode=i).run(lv, seed=seed)
+                for i, lv in enumerate(levels):
+                    copy = Path(tmp) / lv / "memory.db"
+                    shutil.copytree(filled.parent, copy.parent)  # with the WAL files
+                    agent = ExplorerAgent(
+                        memory_db=copy, memory="known", episode=i, strategy=args.strategy
+                    )
+                    record = agent.run(lv, seed=seed)
+                    known[lv].append(row("known", lv, record, optimal_steps(lv, seed)))
+        for lv in levels:
+            raw += known[lv]
+            lines.append(summary("known", lv, known[lv]))
+    for mode in ("fresh", "curriculum", "known"):
+        ratios = [r["steps/opt"] for r in lines if r["mode"] == mode and r["steps/opt"]]
+        if ratios:
+            median = statistics.median(ratios)
+            print(f"{mode}: median steps/opt over the solved levels {median:.2f}")
     if args.small:
         rows = []
         for level in small_levels(args.small):

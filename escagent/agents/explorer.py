@@ -11,7 +11,9 @@ a picked-up object into things. It walks with the path planner
 When nothing is left to test, it plans to the goal with what it learned. Which test comes next is
 :class:`escagent.planning.probes.TestOrder`'s decision (``strategy="survey"``) or
 :class:`escagent.planning.seeker.Seeker`'s (``strategy="seek"``: goal-directed, safe and
-informative tests, the goal plan tried under a hypothesis).
+informative tests, the goal plan tried under a hypothesis) or
+:class:`escagent.planning.direct.Direct`'s (``strategy="direct"``: the goal as soon as it is
+in reach, a hypothetical goal plan through safe tests, the survey's order otherwise).
 """
 
 from __future__ import annotations
@@ -56,7 +58,11 @@ class ExplorerAgent(EpisodeAgent):
             survey: every gold rule one episode can show). ``seek``: goal-directed
             (:class:`~escagent.planning.seeker.Seeker`): only what a goal plan under the
             favourable hypothesis depends on, the most informative safe test per step first,
-            the plan tried on the way.
+            the plan tried on the way. ``direct``: goal first
+            (:class:`~escagent.planning.direct.Direct`): the goal as soon as the verified rules
+            reach it, else a plan under the favourable hypothesis through its first safe test
+            when it is no dearer than the verified one, else the survey's next test (fewest
+            steps, fewer rules verified).
     """
 
     name = "explorer"
@@ -100,7 +106,8 @@ class ExplorerAgent(EpisodeAgent):
         extra: dict[str, Any] = {}
         if self.strategy != "survey":  # the survey's records stay as they were
             extra["strategy"] = self.strategy
-            extra["unsafe_tests"] = run.seeker.unsafe_seen
+            unsafe = run.direct if self.strategy == "direct" else run.seeker
+            extra["unsafe_tests"] = unsafe.unsafe_seen
         return Played(
             completed=run.completed,
             actions=run.actions,
@@ -175,9 +182,11 @@ class _Run:
             if not self.order.stale(model):
                 return self.order.goal_plan(model, belief)
             # tests proved out of reach earlier may not be now: first a quick look for the goal
-            goal = self.order.goal_plan(model, belief, quick=True)
-            if goal is not None:
-                return goal
+            # (``direct`` looked this round already)
+            if self.agent.strategy != "direct":
+                goal = self.order.goal_plan(model, belief, quick=True)
+                if goal is not None:
+                    return goal
             self.order.readmit(model)
 
     def _survey(self, model: Model, belief: Belief) -> Found | None:

@@ -58,7 +58,7 @@ class Direct:
     def __init__(
         self,
         goal_check: int = 100,
-        plan_budget: int = 200,
+        plan_budget: int = 100,
         test_cost: int = 1,
         safety_budget: int = 100,
         max_bans: int = 2,

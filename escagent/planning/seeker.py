@@ -39,7 +39,15 @@ from .hypotheses import (
     information,
     unknown_colours,
 )
-from .probes import TestOrder, _dead_crates, _test_heuristic, goal_distance, possible_situations
+from .probes import (
+    TestOrder,
+    _dead_crates,
+    _either,
+    _test_heuristic,
+    goal_distance,
+    possible_situations,
+)
+from .spoil import CrateGuard
 
 
 @dataclass
@@ -91,6 +99,7 @@ class Seeker:
         doors = door_colours(model, belief)
         unsafe: list[str] = []
         not_assumed: set[Situation] = set()
+        guard = CrateGuard.of(model, belief)  # the fixed order's crate guard, on these tests too
         for _ in range(self.max_bans + 1):
             hplan = None
             for pushy in (set(), unknown_colours(model.k, belief)):  # walked through, or pushed
@@ -104,7 +113,7 @@ class Seeker:
                     belief,
                     _no_test,
                     goal=True,
-                    prune=_dead_crates(world.assumed, belief),
+                    prune=_either(_dead_crates(world.assumed, belief), guard),
                     heuristic=goal_distance(world, belief),
                     max_expansions=self.plan_budget,
                     stats=stats,
@@ -123,10 +132,10 @@ class Seeker:
             found, bits, first = choice
             pre = found.predicted[-2] if len(found.predicted) > 1 else belief
             assert found.key is not None and pre is not None
-            fatal = fatal_outcomes(
+            spoils = guard is not None and not guard.test_ok(found.key, pre, found.moves[-1])
+            if spoils or fatal_outcomes(
                 model, pre, found.moves[-1], found.key, self.safety_budget, belief
-            )
-            if fatal:
+            ):
                 self.banned.add((found.key, pre.key(), found.moves[-1]))
                 not_assumed.add(found.key)  # plan around it this round (a spare may test it)
                 unsafe.append(found.key.text)

@@ -139,10 +139,12 @@ def test_seek_solves_lvl_12_from_an_empty_memory() -> None:
     assert record.memory_result.world_model_precision == 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="known failure: the seeker loses a crate on the way")
 def test_seek_two_buttons_two_crates() -> None:
+    """The crate guard applies to the seeker's own tests and plans (it used to walk a crate
+    against the wall by testing whether it moves)."""
     record = ExplorerAgent(strategy="seek").run(TWO_BUTTONS, seed=0)
-    assert record.completed
+    assert record.completed, (record.error, record.plan)
+    assert _replay_completes(record, TWO_BUTTONS)
 
 
 def test_unknown_strategy_is_refused_with_the_choices() -> None:
