@@ -10,9 +10,10 @@ rows give solved/N and medians). ``--known`` adds a third, ``known``: the memory
 levels' rules (the survey's curriculum over the levels, same seed, filled it first), and each
 level is played once on its own copy of that memory. ``steps/opt`` is the explorer's steps
 divided by the oracle's shortest plan for the same seed: the price of finding out the rules by
-acting instead of knowing them. ``solved`` carries its 95% Wilson interval; ``prediction`` is the event-prediction score of
-the episode's final world model: the share of interaction steps of two random-action traces of
-the level that its verified rules predict right (``memory.predict.prediction_summary``).
+acting instead of knowing them. ``solved`` carries its 95% Wilson interval; ``prediction`` is
+the event-prediction score of the episode's final world model: the share of interaction steps of
+two random-action traces of the level that its verified rules predict right
+(``memory.predict.prediction_summary``).
 ``--small N`` adds a ``small`` row: the first N oracle-solvable random 8x7 rooms of the seek
 tests (``tests/agents/test_explorer_seek.py``), from an empty memory, seed 0; ``--generated N``
 a row per shipped generated test set (``levels/generated/test-*``, first N, seed 0) and one

@@ -8,12 +8,14 @@ Each round (:meth:`Direct.next`), before any test of the fixed order
    with one flood fill that no such plan exists. Testing stops as soon as the goal is in
    reach: nothing no plan needs is tested (the survey, ``strategy="survey"``, keeps testing
    everything, for full recall).
-2. **A plan under the favourable hypothesis, if it is cheaper.** A goal search over the
+2. **A plan under the favourable hypothesis, if it is no dearer.** A goal search over the
    favourable world (:func:`~.hypotheses.favourable_world`: every open situation takes the
-   outcome that helps most, each assumed move costs ``test_cost`` more). When it is cheaper than
-   the verified plan (or there is none), the plan is executed up to and through its first
-   assumed move, if that test is safe, and on to the next assumed move: the environment's events
-   verify or refute the hypothesis on the way, a surprise replans.
+   outcome that helps most, an unknown colour walked into empty-handed may also be picked up,
+   each assumed move costs ``test_cost`` more). When it is no dearer than the verified plan
+   (walking steps by shortest paths, :func:`walking_steps`), or there is none, the plan is
+   executed up to and through its first assumed move, if that test is safe, and on to the next
+   assumed move: the environment's events verify or refute the hypothesis on the way, a
+   surprise replans.
 3. Otherwise the caller runs the fixed order's next test (with its crate guard).
 
 **Safety of a hypothetical test** (:func:`quick_safe`, then
@@ -21,18 +23,32 @@ Each round (:meth:`Direct.next`), before any test of the fixed order
 colour that cannot be a crate, or a crate pressed onto a button, is safe; a walk into a
 colour that may be a crate and a push into the floor are simulated with the outcome that
 moves the crate one cell, and are safe when the crate guard (:mod:`.spoil`) keeps its crates
-and the crate can still be pushed along some line afterwards (or stands on a button); every
-other test (a push into another colour, a crate pushed off a button, a crate left stuck) gets
-the bounded outcome search of the seeker. An instance found unsafe is banned for the episode
-and the round asks for another plan. Cost: two bounded goal searches per round (``goal_check``
-and ``plan_budget`` states) and, rarely, an outcome search.
+and the crate can still be pushed along some line afterwards (a walk into a crate against the
+grid's edge or the frame colour moves nothing); every other test (a push into another colour, a
+walk that may push a crate into one, a crate pushed off a button, a crate left stuck) gets the
+bounded outcome search of the seeker. An instance found unsafe is banned for the episode and
+the round asks for another plan. Cost per round: one flood fill, a goal search of
+``goal_check`` states, one or two of ``plan_budget`` states (the second with unknown colours
+pushed, when the first world has no plan at all) and, rarely, an outcome search.
 """
 
 from __future__ import annotations
 
-from escagent.vocab import BUTTON_COLOUR
+from escagent.vocab import BUTTON_COLOUR, WALL_COLOUR
 
-from .believed import FLOOR, Belief, Found, Model, Move, Press, Push, SearchStats, Situation, Walk
+from .believed import (
+    CODE,
+    FLOOR,
+    Belief,
+    Found,
+    Model,
+    Move,
+    Press,
+    Push,
+    SearchStats,
+    Situation,
+    Walk,
+)
 from .believed import search as believed_search
 from .goalreach import goal_out_of_reach
 from .hypotheses import door_colours, fatal_outcomes, favourable_world, unknown_colours
@@ -171,8 +187,10 @@ def quick_safe(model: Model, guard: CrateGuard | None, b: Belief, m: Move, key: 
     if guard is not None and not guard.test_ok(key, b, m):
         return False
     dest = model.geo.step[m.d][m.cell]
-    if dest < 0 or b.cells[dest] != FLOOR:
-        return isinstance(key, Walk)  # a walk into a crate that cannot slide moves nothing
+    if dest < 0 or b.cells[dest] == CODE[WALL_COLOUR]:
+        return isinstance(key, Walk)  # against the edge or the frame the crate cannot move
+    if b.cells[dest] != FLOOR:
+        return False  # pushed into another colour: it may take it, change or be lost
     cells = bytearray(b.cells)
     cells[dest], cells[m.cell] = cells[m.cell], b.under[m.cell]
     after = Belief(bytes(cells), b.under, m.cell, b.carrying)
