@@ -11,7 +11,9 @@ a picked-up object into things. It walks with the path planner
 When nothing is left to test, it plans to the goal with what it learned. Which test comes next is
 :class:`escagent.planning.probes.TestOrder`'s decision (``strategy="survey"``) or
 :class:`escagent.planning.seeker.Seeker`'s (``strategy="seek"``: goal-directed, safe and
-informative tests, the goal plan tried under a hypothesis).
+informative tests, the goal plan tried under a hypothesis) or
+:class:`escagent.planning.direct.Direct`'s (``strategy="direct"``: the goal as soon as it is
+in reach, a hypothetical goal plan through safe tests, the survey's order otherwise).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from escagent.memory import Memory, StatusChange
 from escagent.memory.knowledge import Knowledge
 from escagent.memory.percept import snapshot
 from escagent.planning.believed import Belief, Found, Geometry, Model, Move, Situation
+from escagent.planning.direct import Direct
 from escagent.planning.paths import plan_path
 from escagent.planning.probes import TestOrder, passable_test
 from escagent.planning.seeker import Seeker
@@ -55,7 +58,11 @@ class ExplorerAgent(EpisodeAgent):
             survey: every gold rule one episode can show). ``seek``: goal-directed
             (:class:`~escagent.planning.seeker.Seeker`): only what a goal plan under the
             favourable hypothesis depends on, the most informative safe test per step first,
-            the plan tried on the way.
+            the plan tried on the way. ``direct``: goal first
+            (:class:`~escagent.planning.direct.Direct`): the goal as soon as the verified rules
+            reach it, else a plan under the favourable hypothesis through its first safe test
+            when it is no dearer than the verified one, else the survey's next test (fewest
+            steps, fewer rules verified).
     """
 
     name = "explorer"
@@ -99,7 +106,8 @@ class ExplorerAgent(EpisodeAgent):
         extra: dict[str, Any] = {}
         if self.strategy != "survey":  # the survey's records stay as they were
             extra["strategy"] = self.strategy
-            extra["unsafe_tests"] = run.seeker.unsafe_seen
+            unsafe = run.direct if self.strategy == "direct" else run.seeker
+            extra["unsafe_tests"] = unsafe.unsafe_seen
         return Played(
             completed=run.completed,
             actions=run.actions,
@@ -133,6 +141,7 @@ class _Run:
         self.retracted: list[str] = []
         self.order = TestOrder(agent.max_expansions)
         self.seeker = Seeker()
+        self.direct = Direct()
         self.done: set[tuple[Situation, tuple[bytes, bytes, int, str | None], Move]] = set()
         self.tested: list[Situation] = []
         self.turns: list[TurnRecord] = []
@@ -154,6 +163,7 @@ class _Run:
             pre = (found.predicted[-2] if len(found.predicted) > 1 else belief) or belief
             if len(self.actions) == before and found.key is not None and not found.goal:
                 self.seeker.banned.add((found.key, pre.key(), found.moves[-1]))
+                self.direct.banned.add((found.key, pre.key(), found.moves[-1]))
             elif found.key is not None and not found.goal and not any(found.assumed):
                 after = Model(self.geo, Knowledge.of(self.mem.verified()))
                 now = Belief.of(snapshot(self.env))
@@ -172,12 +182,23 @@ class _Run:
             if not self.order.stale(model):
                 return self.order.goal_plan(model, belief)
             # tests proved out of reach earlier may not be now: first a quick look for the goal
-            goal = self.order.goal_plan(model, belief, quick=True)
-            if goal is not None:
-                return goal
+            # (``direct`` looked this round already)
+            if self.agent.strategy != "direct":
+                goal = self.order.goal_plan(model, belief, quick=True)
+                if goal is not None:
+                    return goal
             self.order.readmit(model)
 
     def _survey(self, model: Model, belief: Belief) -> Found | None:
+        return self.order.next_test(model, belief)
+
+    def _direct(self, model: Model, belief: Belief) -> Found | None:
+        """The goal, or a hypothetical goal plan through a safe test, before the fixed order's
+        next test (:class:`~escagent.planning.direct.Direct`)."""
+        found = self.direct.next(self.order, model, belief)
+        if found is not None:
+            self.note = self.direct.note
+            return found
         return self.order.next_test(model, belief)
 
     def _seek(self, model: Model, belief: Belief) -> Found | None:
@@ -276,4 +297,5 @@ class _Run:
 STRATEGIES: dict[str, Callable[[_Run, Model, Belief], Found | None]] = {
     "survey": _Run._survey,
     "seek": _Run._seek,
+    "direct": _Run._direct,
 }
