@@ -19,6 +19,7 @@ from escagent.history import History
 from escagent.planner import Decision, Planner, PromptParts
 from escagent.planning.colour_beliefs import BelievedWorld
 from escagent.planning.interface import ActionInterface
+from escagent.planning.menu import Menu
 from escagent.reporting import Reporter
 from escagent.types import Budgets, Event, TurnRecord
 
@@ -37,8 +38,9 @@ class LoopHooks(Protocol):
         """The prompt's world-model slot."""
         ...
 
-    def extra(self, env: EscGridEnv, reporter: Reporter) -> str:
-        """Extra prompt sections (the discovery agent lists unknown colours and hypotheses)."""
+    def extra(self, env: EscGridEnv, reporter: Reporter, menu: Menu | None = None) -> str:
+        """Extra prompt sections (the discovery agent lists unknown colours and hypotheses, and
+        the explorer's next safe test); ``menu``: this turn's ``choices`` menu, if any."""
         ...
 
     def on_decision(self, turn: int, decision: Decision, step: int) -> list[str]:
@@ -83,7 +85,7 @@ def run_loop(
             reporter.describe(env, coordinates_note=False),
             history.render(),
             _budget_text(left),
-            hooks.extra(env, reporter),
+            hooks.extra(env, reporter, offer.menu),
             offer.text,
         )
         decision = planner.decide(parts, offer.item_type)

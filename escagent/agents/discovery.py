@@ -7,6 +7,12 @@ memory's verifier: only the environment moves a rule to "verified" or "retracted
 say-so. An exploration budget bounds how long the agent tests before it is told to exploit. The
 memory (a SQLite file) carries across episodes and levels: run lvl_1, then lvl_3, ... with the same
 ``memory_db``/``memory`` and the later episodes start with what the earlier ones verified.
+
+With ``advice`` (default on), the planner also reads what the LLM-free explorer would test next
+from where it is (:class:`escagent.planning.advice.Advisor`: the explorer's test order, crate
+guard and safety check over the verified rules), each turn in a ``[Safe experiment]`` section
+(``prompts/loop/advice.txt``, with the ``choices`` menu's option for its first interaction), and
+the criteria of a safe experiment in its system message (``prompts/loop/safe_experiments.txt``).
 """
 
 from __future__ import annotations
@@ -25,6 +31,9 @@ from escagent.memory.percept import snapshot
 from escagent.memory.rules import EXAMPLES, RuleSyntaxError
 from escagent.planner import Decision
 from escagent.planning.actions import BelievedWorld
+from escagent.planning.advice import Advice, Advisor
+from escagent.planning.menu import Menu
+from escagent.prompts import render
 from escagent.reporting import Reporter
 from escagent.types import Event
 
@@ -46,10 +55,15 @@ class DiscoveryHooks:
     """Connects the loop to a :class:`~escagent.memory.Memory` for one episode (implements
     :class:`~escagent.loop.LoopHooks`)."""
 
-    def __init__(self, memory: Memory, env: EscGridEnv, explore_steps: int) -> None:
+    def __init__(
+        self, memory: Memory, env: EscGridEnv, explore_steps: int, advice: bool = False
+    ) -> None:
         self.memory = memory
         self.env = env
         self.explore_steps = explore_steps
+        self.advisor = Advisor(env.width, env.height) if advice else None
+        #: Per turn: the advice given (for the record and the tests).
+        self.advice: list[Advice] = []
         self.colours = level_colours(env.level)
         self.calls = 0
         self.verified: list[str] = []
@@ -60,7 +74,7 @@ class DiscoveryHooks:
         text = self.memory.world_model_text()
         return text or "Nothing verified yet: no rule about any colour is known."
 
-    def extra(self, env: EscGridEnv, reporter: Reporter) -> str:
+    def extra(self, env: EscGridEnv, reporter: Reporter, menu: Menu | None = None) -> str:
         unknown = self.memory.unknown_colours(self.colours)
         untested = [r.rule for r in self.memory.untested_hypotheses()][:6]
         left = self.explore_steps - env.step_count
@@ -72,7 +86,17 @@ class DiscoveryHooks:
             if left > 0
             else "Exploration budget spent: use what the world model says to reach the goal."
         )
-        return "\n".join(lines) + "\n"
+        return "\n".join(lines) + "\n" + self._advice(env, menu)
+
+    def _advice(self, env: EscGridEnv, menu: Menu | None) -> str:
+        """The ``[Safe experiment]`` section (empty without an advisor)."""
+        if self.advisor is None:
+            return ""
+        snap = snapshot(env)
+        advice = self.advisor.advise(snap, self.memory.verified())
+        self.advice.append(advice)
+        option = self.advisor.option(menu, snap, advice) if menu is not None else None
+        return render("loop/advice", plan=advice.plan_text(option), unsafe=advice.unsafe_text())
 
     def on_decision(self, turn: int, decision: Decision, step: int) -> list[str]:
         self.calls += 1
@@ -100,6 +124,8 @@ class DiscoveryHooks:
         played.discoveries, played.retracted = self.verified, self.retracted
         played.memory_result = self.memory.result(self.env.level)
         played.extra["run_id"] = self.memory.run_id  # the memory's provenance id of this episode
+        if self.advisor is not None:
+            played.extra["advised_tests"] = [a.test for a in self.advice if a.kind == "test"]
 
 
 class DiscoveryOptions(LoopOptions):
@@ -121,6 +147,13 @@ class DiscoveryOptions(LoopOptions):
         120,
         description="environment steps the agent may spend testing before it is told to exploit.",
     )
+    advice: bool = Field(
+        True,
+        description="each turn, show the planner the test the LLM-free explorer would run next "
+        "from its state (its test order, crate guard and safety check over the verified rules), "
+        "with the tests found unsafe there, and state the safe-experiment criteria in the system "
+        "message.",
+    )
 
 
 class DiscoveryAgent(FeedbackAgent):
@@ -140,6 +173,7 @@ class DiscoveryAgent(FeedbackAgent):
         self.memory_name = o.memory
         self.start_from = o.start_from
         self.explore_steps = o.explore_steps
+        self.advice = o.advice
 
     @property
     def memory_location(self) -> str:
@@ -147,6 +181,8 @@ class DiscoveryAgent(FeedbackAgent):
         return self.place.describe(self.memory_name)
 
     def extra_instructions(self) -> str:
+        if self.advice:
+            return EXPLORE_ADVICE + "\n" + render("loop/safe_experiments")
         return EXPLORE_ADVICE
 
     def hooks(self, env: EscGridEnv) -> LoopHooks:
@@ -158,4 +194,4 @@ class DiscoveryAgent(FeedbackAgent):
             level=env.level.name,
         )
         memory.start_episode(env.level)
-        return DiscoveryHooks(memory, env, self.explore_steps)
+        return DiscoveryHooks(memory, env, self.explore_steps, self.advice)

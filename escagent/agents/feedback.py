@@ -20,6 +20,7 @@ from escagent.loop import LoopHooks, run_loop
 from escagent.planner import Decision, Planner
 from escagent.planning.actions import get_interface
 from escagent.planning.colour_beliefs import BelievedWorld
+from escagent.planning.menu import Menu
 from escagent.reporting import Reporter
 from escagent.reporting.terms import check_mode
 from escagent.types import Blocked, Budgets, CratePushed, Event, Moved
@@ -61,7 +62,7 @@ class FeedbackHooks:
     def world_model(self) -> str:
         return self.world_model_text or "None given: find out what the colours do by trying."
 
-    def extra(self, env: EscGridEnv, reporter: Reporter) -> str:
+    def extra(self, env: EscGridEnv, reporter: Reporter, menu: Menu | None = None) -> str:
         """Extra prompt sections (the discovery agent lists unknown colours and hypotheses)."""
         return ""
 
