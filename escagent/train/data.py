@@ -27,7 +27,7 @@ from escagent.levels import Level
 from escagent.types import TrainExample, TrainLevel, TrainManifest
 
 from .experts import EXPERTS
-from .teacher import ExpertChoices, ExpertStuck, Slot, TeacherBackend
+from .teacher import ExpertStuck, Slot, TeacherBackend, condition_agent
 
 
 @dataclass(frozen=True)
@@ -158,27 +158,19 @@ def play(
     level: Level, condition: str, history: int, seed: int, llm_calls: int, env_steps: int
 ) -> tuple[list[TrainExample], str]:
     """One expert episode: its examples, or none and the reason it was dropped."""
-    from escagent.agents import make_agent
     from escagent.levels.generate import signature
 
     _, cond = parse_condition(condition)
     slot = Slot(EXPERTS[cond.expert])
-    options: dict[str, object] = dict(
-        actions="choices",
-        chunk=1,
+    agent = condition_agent(
+        cond.agent,
+        cond.nlwm,
+        slot,
+        TeacherBackend(slot),
         history=history,
-        backend=TeacherBackend(slot),
         llm_calls=llm_calls,
         env_steps=env_steps,
-        retries=0,
-        timeout_s=None,
     )
-    if cond.nlwm is not None:
-        options["nlwm"] = cond.nlwm
-    if cond.agent == "discovery":  # a private memory per episode, whatever the environment says
-        options["memory_db"] = ":memory:"
-    agent = make_agent(cond.agent, **options)
-    agent.interface = ExpertChoices(slot)  # type: ignore[attr-defined]  # the loop agents' field
     try:
         record = agent.run(level, seed=seed)
     except ExpertStuck as err:

@@ -44,7 +44,7 @@ from .data import (
     write_data,
 )
 from .experts import EXPERTS
-from .teacher import ExpertChoices, ExpertStuck, LearnerBackend, Slot, reply_text
+from .teacher import ExpertStuck, LearnerBackend, Slot, condition_agent, reply_text
 
 #: The ``expert`` field of the learner's own examples.
 LEARNER = "learner"
@@ -90,30 +90,22 @@ def learner_episode(
 ) -> Episode:
     """One episode of ``learner`` (a backend) on ``level`` under ``condition``, labelled by the
     condition's expert."""
-    from escagent.agents import make_agent
     from escagent.levels.generate import signature
 
     _, cond = parse_condition(condition)
     slot = Slot(EXPERTS[cond.expert])
     backend = LearnerBackend(slot, learner)
-    options: dict[str, Any] = dict(
-        actions="choices",
-        chunk=1,
+    agent = condition_agent(
+        cond.agent,
+        cond.nlwm,
+        slot,
+        backend,
         history=history,
-        backend=backend,
         llm_calls=llm_calls,
         env_steps=env_steps,
-        retries=0,
-        timeout_s=None,
         temperature=temperature,
         max_tokens=96,
     )
-    if cond.nlwm is not None:
-        options["nlwm"] = cond.nlwm
-    if cond.agent == "discovery":  # a private memory per episode, whatever the environment says
-        options["memory_db"] = ":memory:"
-    agent = make_agent(cond.agent, **options)
-    agent.interface = ExpertChoices(slot)  # type: ignore[attr-defined]  # the loop agents' field
     try:
         record = agent.run(level, seed=seed)
         completed = bool(record.completed)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from escagent.actor import StepHook
 from escagent.backends import Backend, BackendError, CallOptions, ChatMessage, Generation
@@ -27,6 +27,9 @@ from escagent.reporting.terms import ReportMode
 from escagent.types import Event
 
 from .experts import Expert
+
+if TYPE_CHECKING:
+    from escagent.agents.base import Agent
 
 
 class ExpertStuck(BackendError):
@@ -95,6 +98,45 @@ class ExpertChoices(ChoicesInterface):
                 expert.observe(step, events)
 
         return super().play(items, env, believed, offer, max_steps=max_steps, on_step=both)
+
+
+def condition_agent(
+    agent: str,
+    nlwm: str | None,
+    slot: Slot,
+    backend: Backend,
+    *,
+    history: int,
+    llm_calls: int,
+    env_steps: int,
+    **call_options: Any,
+) -> Agent:
+    """The loop agent of a data condition (``agent``, its world-model slot ``nlwm``) as the data
+    and the expert iteration run it: the ``choices`` interface one option per reply, shown to the
+    slot's expert (:class:`ExpertChoices`), asking ``backend``, no retries or timeout, a private
+    memory per episode for the discovery agent whatever the environment says;
+    ``call_options``: further agent options (the learner's sampling temperature, its reply
+    length)."""
+    from escagent.agents import make_agent
+
+    options: dict[str, Any] = dict(
+        actions="choices",
+        chunk=1,
+        history=history,
+        backend=backend,
+        llm_calls=llm_calls,
+        env_steps=env_steps,
+        retries=0,
+        timeout_s=None,
+        **call_options,
+    )
+    if nlwm is not None:
+        options["nlwm"] = nlwm
+    if agent == "discovery":
+        options["memory_db"] = ":memory:"
+    made = make_agent(agent, **options)
+    made.interface = ExpertChoices(slot)  # type: ignore[attr-defined]  # the loop agents' field
+    return made
 
 
 class TeacherBackend(Backend):
