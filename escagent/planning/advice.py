@@ -41,10 +41,10 @@ from escagent.vocab import DIRECTION_NAMES, GOAL_COLOUR
 
 from .believed import Belief, Found, Geometry, Model, Move, Press, Push, Release, Situation, Walk
 from .believed import colour as colour_of
+from .follow import menu_option, plan_states, resume_at
 from .hypotheses import door_colours, fatal_outcomes, hypotheses, information
 from .menu import Menu
-from .paths import plan_path
-from .probes import TestOrder, passable_test
+from .probes import TestOrder
 from .spoil import CrateGuard
 from .test_loop import next_plan
 
@@ -182,9 +182,8 @@ class Advisor:
             self._last = None
             return Advice("none", unsafe=self._unsafe_here(belief, guarded))
         advice = self._advice(model, belief, found, last_resort, guarded)
-        states = [belief, *(p for p in found.predicted[:-1] if p is not None)]
-        if len(states) == len(found.moves):
-            self._last = _Plan(model.k.rules, found, states, advice)
+        states = plan_states(belief, found)
+        self._last = None if states is None else _Plan(model.k.rules, found, states, advice)
         return advice
 
     # ------------------------------------------------------------------ choosing
@@ -237,70 +236,27 @@ class Advisor:
         return self._verdicts[key]
 
     def _carry(self, model: Model, belief: Belief) -> Advice | None:
-        """The rest of the last plan, when the agent is in a state it predicted (the same cells
-        and load, with the next interaction's starting cell in reach: walking is free in the
-        plan) and the memory has not changed since."""
+        """The rest of the last plan (:func:`resume_at`), the memory unchanged since."""
         last = self._last
         if last is None or last.rules != model.k.rules:
             return None
-        found = last.found
-        region = model.region(belief)
-        at = [
-            i
-            for i, s in enumerate(last.states)
-            if (s.cells, s.under, s.carrying) == (belief.cells, belief.under, belief.carrying)
-            and region >> (8 * found.moves[i].approach) & 1
-        ]
-        if not at:
+        i = resume_at(last.states, last.found, model, belief)
+        if i is None:
             return None
-        i = at[-1]
         a = last.advice
         if i == 0:
             return replace(a, searched=False)
+        found = last.found
         rest = found.moves[i:]
         key = found.key if len(rest) == 1 else None
         first = move_words(model, last.states[i], rest[0], key)
         return replace(a, first=rest[0], first_words=first, interactions=len(rest), searched=False)
 
     def option(self, menu: Menu, snap: Snapshot, advice: Advice) -> tuple[int, bool] | None:
-        """The menu option for the advice's first interaction: one doing it exactly (``True``),
-        else the one-cell step that starts the way to where it is made (``False``)."""
-        move = advice.first
-        if move is None:
+        """The menu option for the advice's first interaction (:func:`menu_option`)."""
+        if advice.first is None or self._model is None:
             return None
-        cell = self.geo.xy(move.cell)
-        kind = snap.cells.get(cell)
-        for number, o in enumerate(menu.options, 1):
-            spec = o.spec
-            if kind == "goal" and o.kind == "goal":
-                return number, True
-            if o.kind == "push" and (spec.cell, spec.direction, spec.n) == (cell, move.d, 1):
-                return number, True
-            if o.kind == "step" and (o.end, spec.direction) == (cell, move.d):
-                return number, True
-            facing = _facing(snap.agent_dir, [s.action for s in o.steps])
-            if o.kind in ("test", "use") and o.end == cell and facing == move.d:
-                return number, True
-        model = self._model
-        if model is None:
-            return None
-        x, y = snap.agent_pos
-        leg = plan_path(
-            (x, y, snap.agent_dir),
-            [cell],
-            passable_test(model, Belief.of(snap)),
-            snap.width,
-            snap.height,
-            face=move.d,
-            enter_last=False,
-        )
-        if leg.actions is None:
-            return None
-        d = _facing(snap.agent_dir, [*leg.actions, 2])
-        for number, o in enumerate(menu.options, 1):
-            if o.kind == "step" and o.spec.direction == d:
-                return number, False
-        return None
+        return menu_option(menu, snap, self._model, advice.first)
 
     # ------------------------------------------------------------------ wording
     def _advice(
@@ -363,16 +319,6 @@ def fatal_test(
         return fatal
     inner = fatal_outcomes(pushy, b, m, Push(s.target, target, s.carrying), budget, start)
     return [[pushable, *outcome] for outcome in inner]
-
-
-def _facing(d: int, actions: list[int]) -> int | None:
-    """The direction of the first forward step of ``actions`` from direction ``d`` (0 turns
-    left, 1 right, 2 forward), None without one."""
-    for a in actions:
-        if a == 2:
-            return d
-        d = (d + (1 if a == 1 else -1)) % 4
-    return None
 
 
 def _pre(found: Found, start: Belief) -> Belief:

@@ -4,9 +4,13 @@ An expert sees the real environment and the menu the planner is offered, and ans
 option it would take and a short reason built from its own plan:
 
 * ``explorer``: the explorer's survey (:class:`~escagent.planning.probes.TestOrder` over the
-  verified rules of its own memory, which the episode's steps verify), mapped to the menu by
-  :func:`~escagent.planning.menu_moves.option_for`. What it relies on is what its memory
-  verified, so an episode is trusted when it reached the goal and no verified rule was retracted.
+  verified rules of its own memory, which the episode's steps verify, through the explorer
+  agent's loop :func:`~escagent.planning.test_loop.next_plan`), followed through the menu as the
+  explorer walks a plan (:mod:`escagent.planning.follow`: the option making the next interaction
+  exactly, else a step of the way to it). A walk or push test that showed nothing is asked again
+  elsewhere (:meth:`~escagent.planning.probes.TestOrder.showed_nothing`, as the explorer does).
+  What it relies on is what its memory verified, so an episode is trusted when it reached the
+  goal and no verified rule was retracted.
 * ``oracle``: the true dynamics: each option is simulated and scored by its steps plus the
   proven-shortest remaining plan (:func:`~escagent.planning.oracle.solve`); the cheapest wins
   (ties: the lower number). It relies on the level's true rules, which the environment executes.
@@ -18,16 +22,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 from escagent.env import EscGridEnv
 from escagent.memory import Memory
 from escagent.memory.knowledge import Knowledge
 from escagent.memory.percept import snapshot as percept
-from escagent.planning.believed import Belief, Found, Geometry, Model
+from escagent.planning.believed import Belief, Found, Geometry, Model, Move, Situation
+from escagent.planning.follow import menu_option, plan_states, resume_at
 from escagent.planning.menu import Menu
-from escagent.planning.menu_moves import option_for
 from escagent.planning.probes import TestOrder
+from escagent.planning.test_loop import next_plan
 from escagent.reporting.state import snapshot
 from escagent.types import Event
 
@@ -78,41 +83,59 @@ class ExplorerExpert:
         self.env = env
         self.retracted: list[str] = []
         self._before = percept(env)
+        #: The test run by the last choice (situation, state before, move), judged next turn.
+        self._ran: tuple[Situation, Belief, Move] | None = None
+        #: The plan being followed: the rules it was made with, the plan, its states.
+        self._plan: tuple[frozenset[Any], Found, list[Belief]] | None = None
 
     def choose(self, env: EscGridEnv, menu: Menu) -> Pick | None:
-        belief = Belief.of(percept(env))
+        snap = percept(env)
+        belief = Belief.of(snap)
         model = Model(self.geo, Knowledge.of(self.mem.verified()))
-        found = self._plan(model, belief)
+        if self._ran is not None:  # the test chosen last turn ran: did it show anything?
+            key, before, move = self._ran
+            self._ran = None
+            self.order.showed_nothing(model, key, before, move, belief)
+        found, i = self._resume(model, belief)
         if found is None:
             return None
-        if len(found.moves) == 1 and found.key is not None and not found.goal:
-            self.order.tried.add(found.key)  # the test itself runs now
-        number = option_for(menu, snapshot(env), found.moves[0])
-        if number is None:
+        move = found.moves[i]
+        picked = menu_option(menu, snapshot(env), model, move)
+        if picked is None:
             return None
+        number, exact = picked
+        if exact and i == len(found.moves) - 1:
+            self._plan = None  # its last interaction runs now: replan from what it shows
+            if found.key is not None and not found.goal:
+                self.order.tried.add(found.key)  # the test itself runs now
+                self._ran = (found.key, belief, move)
         if found.goal:
             why = "The verified rules give a way to the goal: follow it."
         elif found.key is not None:
             why = f"Test next: {found.key.text}."
         else:
             why = "Prepare the next test."
-        if len(found.moves) > 1:
-            why = why[:-1] + f" ({len(found.moves)} interactions; this is the first)."
+        left = len(found.moves) - i
+        if not exact:
+            why = why[:-1] + " (a step on the way to the next interaction)."
+        elif left > 1:
+            why = why[:-1] + f" ({left} interactions; this is the first)."
         return Pick(number, why)
 
-    def _plan(self, model: Model, belief: Belief) -> Found | None:
-        """The next test, else the goal; with neither, the tests proved out of reach before the
-        memory knew what it knows now are asked for again (as the explorer agent does)."""
-        while True:
-            found = self.order.next_test(model, belief)
-            if found is not None:
-                return found
-            if not self.order.stale(model):
-                return self.order.goal_plan(model, belief)
-            goal = self.order.goal_plan(model, belief, quick=True)
-            if goal is not None:
-                return goal
-            self.order.readmit(model)
+    def _resume(self, model: Model, belief: Belief) -> tuple[Found | None, int]:
+        """The plan being followed and the index of its next move (the rest of the last plan
+        while the agent is on it and the memory unchanged, as the explorer walks a whole plan),
+        else a new plan: the next test, else the goal (:func:`~escagent.planning.test_loop.
+        next_plan`, the explorer agent's loop)."""
+        if self._plan is not None and self._plan[0] == model.k.rules:
+            _, plan, states = self._plan
+            i = resume_at(states, plan, model, belief)
+            if i is not None:
+                return plan, i
+        found = next_plan(self.order, model, belief, self.order.next_test)
+        path = plan_states(belief, found) if found is not None else None
+        self._plan = None if found is None or path is None else (model.k.rules, found, path)
+        return found, 0
 
     def observe(self, step: int, events: list[Event]) -> None:
         for change in self.mem.observe(events, self._before, step=step):
