@@ -24,7 +24,9 @@ the safety check is one bounded goal search per allowed outcome, so ``safety_bud
 counts as "maybe solvable" (a smaller budget proves fewer outcomes fatal on large levels, never
 more). While the agent follows the advised plan (its state is one the plan predicted, the
 memory unchanged) the rest of that plan is the advice again and nothing is searched.
-Measured per turn: ``benchmarks/discovery_advice.py``.
+Measured per turn: ``benchmarks/discovery_advice.py``. The choice is the survey's order, not the
+seeker's goal-directed one (:class:`~.seeker.Seeker`), whose hypothetical goal plan costs a few
+hundred ms per decision on lvl_12: too much for a hint given every turn.
 """
 
 from __future__ import annotations
@@ -222,6 +224,9 @@ class Advisor:
         found = next_plan(self.order, model, belief, propose)
         if found is None and first_unsafe:
             return first_unsafe[0], True
+        if found is None and self.banned:  # every test left was found unsafe on an earlier turn
+            again = self.order.next_test(model, belief)
+            return again, again is not None
         return found, False
 
     def _fatal(
