@@ -39,10 +39,10 @@ LLM_CALLS = 300
 
 def _layouts() -> list[Any]:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from agents.test_discovery_advice import ABOVE_GAP
+    from agents.test_discovery_advice import ABOVE_GAP, EDGE_CRATE
     from agents.test_explorer_seek import CRATE_GAP, DISTRACTOR, KEY_POCKET, TWO_BUTTONS
 
-    return [ABOVE_GAP, CRATE_GAP, KEY_POCKET, DISTRACTOR, TWO_BUTTONS]
+    return [ABOVE_GAP, EDGE_CRATE, CRATE_GAP, KEY_POCKET, DISTRACTOR, TWO_BUTTONS]
 
 
 def play(level: Any, planner: str) -> dict[str, Any]:

@@ -109,6 +109,8 @@ class DiscoveryHooks:
         return notes
 
     def on_step(self, step: int, events: list[Event]) -> None:
+        if self.advisor is not None:
+            self.advisor.saw(events)
         changes = self.memory.observe(events, self._before, step=step, llm_calls=self.calls)
         for change in changes:
             if change.new == "verified":

@@ -38,7 +38,7 @@ from typing import Any
 
 from escagent.memory.knowledge import Knowledge
 from escagent.memory.rules import Rule, parse_rule
-from escagent.types import Snapshot
+from escagent.types import Blocked, Event, Snapshot
 from escagent.vocab import DIRECTION_NAMES, GOAL_COLOUR
 
 from .believed import Belief, Found, Geometry, Model, Move, Press, Push, Release, Situation, Walk
@@ -165,19 +165,50 @@ class Advisor:
     )
     _last: _Plan | None = field(init=False, default=None)
     _model: Model | None = field(init=False, default=None)
+    #: The test the last advice made next (situation, state before, move, rules), and the cells
+    #: a walk was blocked at since: a test tried that showed nothing is asked again elsewhere.
+    _test_now: tuple[Situation, Belief, Move, frozenset[Any]] | None = field(
+        init=False, default=None
+    )
+    _bumped: set[tuple[int, int]] = field(init=False, default_factory=set)
 
     def __post_init__(self) -> None:
         self.order = TestOrder(self.max_expansions)
         self.geo = Geometry.of(self.width, self.height)
+
+    def saw(self, events: Iterable[Event]) -> None:
+        """An executed step's events (a walk blocked at the advised test's cell: it was tried)."""
+        self._bumped |= {e.at for e in events if isinstance(e, Blocked)}
 
     def advise(self, snap: Snapshot, rules: Iterable[Any]) -> Advice:
         """The advice for the perceived state ``snap`` over the verified ``rules``."""
         belief = Belief.of(snap)
         model = Model(self.geo, Knowledge.of(rules))
         self._model = model
-        carried = self._carry(model, belief)
-        if carried is not None:
-            return carried
+        self._judge_tried(model, belief)
+        advice = self._carry(model, belief) or self._search(model, belief)
+        self._test_now = None
+        if advice.first is not None and advice.interactions == 1 and advice.kind != "goal":
+            last = self._last
+            if last is not None and last.found.key is not None:
+                before = last.states[-1]
+                self._test_now = (last.found.key, before, advice.first, model.k.rules)
+        return advice
+
+    def _judge_tried(self, model: Model, belief: Belief) -> None:
+        """As the explorer does after a test (:meth:`~.probes.TestOrder.showed_nothing`): the
+        test advised last turn was walked into, nothing changed and nothing was learned (a
+        crate on the grid's edge), so that instance is dropped and the test asked elsewhere."""
+        tried, bumped = self._test_now, self._bumped
+        self._test_now, self._bumped = None, set()
+        if tried is None or tried[3] != model.k.rules or self.geo.xy(tried[2].cell) not in bumped:
+            return
+        key, before, move, _ = tried
+        if self.order.showed_nothing(model, key, before, move, belief):
+            self._last = None
+
+    def _search(self, model: Model, belief: Belief) -> Advice:
+        """The advice from a new search (:meth:`_choose`)."""
         found, last_resort = self._choose(model, belief)
         guarded = _guarded(model, belief)
         if found is None:
@@ -352,11 +383,13 @@ def _guarded(model: Model, belief: Belief) -> list[Unsafe]:
 
 
 def _fatal_reason(fatal: list[Any]) -> str:
-    rules = [r for outcome in fatal for r in outcome]
-    if not rules:
+    """The outcomes that lose the level: each the rules it would make hold ("and"), "or"
+    between outcomes."""
+    if not any(fatal):
         return "the way there already leaves no plan to the goal"
-    named = "; ".join(r.text for r in rules[:2]) + ("; ..." if len(rules) > 2 else "")
-    return f"if {named} held, no plan to the goal would be left"
+    named = [" and ".join(r.text for r in outcome) for outcome in fatal if outcome]
+    shown = " or ".join(named[:2]) + (" or ..." if len(named) > 2 else "")
+    return f"if {shown} held, no plan to the goal would be left"
 
 
 def situation_words(s: Situation) -> str:

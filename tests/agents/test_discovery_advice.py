@@ -31,6 +31,15 @@ ABOVE_GAP = parse_level(
     + "\n"
 )
 
+#: The crate stands on the grid's top edge right above the agent, which faces it: walking into it
+#: moves nothing and verifies nothing; it moves only when walked into from the side (and must be
+#: pushed along the edge onto the button that opens the blue door before the goal).
+EDGE_CRATE = parse_level(
+    "name: edge_crate\nstart: 1, 1\ndirection: up\nmax_steps: 200\ngrid:\n"
+    + "\n".join([".c...p.", ".......", ".......", "wwwdwww", "...g..."])
+    + "\n"
+)
+
 SECTION = "[Safe experiment]\n"
 
 
@@ -84,7 +93,7 @@ def test_the_section_names_a_safe_test_and_the_unsafe_naive_one() -> None:
     assert "the rule vocabulary allows 4 outcomes (passable(grey); blocks(grey)" in text
     assert (
         "- walk into the orange cell at (3,2), moving down (tests walk orange floor): if "
-        "pushable(orange); push(orange onto brown) held, no plan to the goal would be left"
+        "pushable(orange) and push(orange onto brown) held, no plan to the goal would be left"
     ) in text
     # the menu lists the naive test first; the advice names the grey one
     assert "\n1) walk into the orange cell at (3,2) (untested" in prompt
@@ -103,7 +112,9 @@ def test_where_the_first_test_is_safe_the_section_names_the_explorers(level: Lev
     assert f"No verified rule says what walking into {first.split()[1]} does" in text
 
 
-@pytest.mark.parametrize("level", [ABOVE_GAP, CRATE_GAP, KEY_POCKET, DISTRACTOR, TWO_BUTTONS])
+@pytest.mark.parametrize(
+    "level", [ABOVE_GAP, CRATE_GAP, KEY_POCKET, DISTRACTOR, TWO_BUTTONS, EDGE_CRATE]
+)
 def test_following_the_advice_solves_and_never_spoils_the_level(level: Level) -> None:
     """Every turn of a planner that follows the section keeps the level solvable (oracle-checked
     turn by turn), unless the section said no safe test was left; and it reaches the goal."""
@@ -147,3 +158,15 @@ def test_the_advice_works_under_every_action_interface() -> None:
         text = section(backend.calls[0].messages[-1].content)
         assert "walk into the grey cell at (3,0), moving up" in text, actions
         assert "Menu option" not in text
+
+
+def test_a_test_tried_that_showed_nothing_is_advised_elsewhere() -> None:
+    """As the explorer does: the walk up into the crate on the edge moves nothing, so the next
+    turn advises the same test from the side instead of the same walk again."""
+    backend = ScriptedBackend(follow)
+    record = discovery(backend, llm_calls=40).run(EDGE_CRATE, seed=0)
+    assert record.completed
+    advised = [section(call.messages[-1].content).split("\n")[0] for call in backend.calls]
+    up = "walk into the orange cell at (1,0), moving up"
+    assert up in advised[0] and up not in advised[1]
+    assert any("walk into the orange cell at (1,0), moving right" in a for a in advised)
