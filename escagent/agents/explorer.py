@@ -31,6 +31,7 @@ from escagent.planning.direct import Direct
 from escagent.planning.paths import plan_path
 from escagent.planning.probes import TestOrder, passable_test
 from escagent.planning.seeker import Seeker
+from escagent.planning.test_loop import next_plan
 from escagent.types import TurnObserver, TurnRecord
 
 from .base import EpisodeAgent
@@ -175,19 +176,14 @@ class _Run:
     def _decide(self, model: Model, belief: Belief) -> Found | None:
         """The next plan, by the agent's strategy; the goal once no test is left; with neither,
         the tests found out of reach before the memory knew what it knows now."""
-        while True:
-            found = STRATEGIES[self.agent.strategy](self, model, belief)
-            if found is not None:
-                return found
-            if not self.order.stale(model):
-                return self.order.goal_plan(model, belief)
-            # tests proved out of reach earlier may not be now: first a quick look for the goal
-            # (``direct`` looked this round already)
-            if self.agent.strategy != "direct":
-                goal = self.order.goal_plan(model, belief, quick=True)
-                if goal is not None:
-                    return goal
-            self.order.readmit(model)
+        strategy = self.agent.strategy
+        return next_plan(
+            self.order,
+            model,
+            belief,
+            lambda m, b: STRATEGIES[strategy](self, m, b),
+            quick_goal=strategy != "direct",  # direct looked for the goal this round already
+        )
 
     def _survey(self, model: Model, belief: Belief) -> Found | None:
         return self.order.next_test(model, belief)

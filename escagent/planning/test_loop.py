@@ -20,17 +20,22 @@ from .probes import TestOrder
 Proposer = Callable[[Model, Belief], Found | None]
 
 
-def next_plan(order: TestOrder, model: Model, belief: Belief, propose: Proposer) -> Found | None:
+def next_plan(
+    order: TestOrder, model: Model, belief: Belief, propose: Proposer, quick_goal: bool = True
+) -> Found | None:
     """The proposer's plan; the goal once no test is left; with neither, the tests ``order``
     found out of reach before the memory knew what it knows now are readmitted and the
-    proposer is asked again (the loop ends: each readmission empties the stale set)."""
+    proposer is asked again (the loop ends: each readmission empties the stale set).
+    ``quick_goal=False`` skips the quick goal look before a readmission, for a proposer that
+    looked for the goal itself this round (the explorer's ``direct``)."""
     while True:
         found = propose(model, belief)
         if found is not None:
             return found
         if not order.stale(model):
             return order.goal_plan(model, belief)
-        goal = order.goal_plan(model, belief, quick=True)  # what was learned may open the goal
-        if goal is not None:
-            return goal
+        if quick_goal:  # what was learned may open the goal
+            goal = order.goal_plan(model, belief, quick=True)
+            if goal is not None:
+                return goal
         order.readmit(model)
