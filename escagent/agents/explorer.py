@@ -139,7 +139,7 @@ class _Run:
         self.actions: list[int] = []
         self.discovered: list[str] = []
         self.retracted: list[str] = []
-        self.order = TestOrder(agent.max_expansions)
+        self.order = TestOrder(agent.max_expansions, key_guard=agent.strategy == "direct")
         self.seeker = Seeker()
         self.direct = Direct()
         self.done: set[tuple[Situation, tuple[bytes, bytes, int, str | None], Move]] = set()

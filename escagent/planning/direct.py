@@ -34,6 +34,8 @@ pushed, when the first world has no plan at all) and, rarely, an outcome search.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from escagent.vocab import BUTTON_COLOUR, WALL_COLOUR
 
 from .believed import (
@@ -52,7 +54,9 @@ from .believed import (
 from .believed import search as believed_search
 from .goalreach import goal_out_of_reach
 from .hypotheses import door_colours, fatal_outcomes, favourable_world, unknown_colours
-from .probes import TestOrder, _dead_crates, _either, _mobility, goal_distance
+from .keyguard import key_wedged
+from .keyguard import mobility as _mobility
+from .probes import TestOrder, _dead_crates, _either, goal_distance
 from .seeker import _no_test, _prefix_to_first_test, _through_next_test
 from .spoil import CrateGuard
 
@@ -100,7 +104,10 @@ class Direct:
             verified = order.goal_plan(model, belief, budget=self.goal_check)
         guard = CrateGuard.of(model, belief)
         for _ in range(self.max_bans + 1):
-            hplan = self._favourable(model, belief, guard)
+            hplan = self._favourable(model, belief, guard, self.test_cost)
+            if hplan is not None and not any(hplan.assumed) and self.test_cost:
+                # the verified plan itself: is a plan through a test as cheap by its walk?
+                hplan = self._favourable(model, belief, guard, 0)
             if hplan is None or not any(hplan.assumed):
                 break
             if verified is not None and self._cost(model, belief, hplan) > self._cost(
@@ -132,14 +139,20 @@ class Direct:
             s is not None for s in plan.assumed
         )
 
-    def _favourable(self, model: Model, belief: Belief, guard: CrateGuard | None) -> Found | None:
+    def _favourable(
+        self, model: Model, belief: Belief, guard: CrateGuard | None, test_cost: int
+    ) -> Found | None:
         """The cheapest goal plan found in the favourable world (unknown colours walked
         through or picked up; where that world has no plan at all, pushed)."""
         doors = door_colours(model, belief)
         for pushy in (set(), unknown_colours(model.k, belief)):
             world = favourable_world(
-                model.geo, model.k, belief, doors, None, pushy, self.test_cost, self.banned, True
+                model.geo, model.k, belief, doors, None, pushy, test_cost, self.banned, True
             )
+            world.exact_walks = not test_cost
+            heuristic = goal_distance(world, belief)
+            if not test_cost:  # looking for a tie: the relaxed distance itself (admissible)
+                heuristic = _halved(heuristic)
             stats = SearchStats()
             found = believed_search(
                 world,
@@ -147,7 +160,7 @@ class Direct:
                 _no_test,
                 goal=True,
                 prune=_either(_dead_crates(world.assumed, belief), guard),
-                heuristic=goal_distance(world, belief),
+                heuristic=heuristic,
                 max_expansions=self.plan_budget,
                 stats=stats,
             )
@@ -164,9 +177,15 @@ class Direct:
         move: Move,
         key: Situation,
     ) -> bool:
+        if key_wedged(model, key, pre, move):
+            return False  # the only key may end in a crate pushed along one line at most
         if quick_safe(model, guard, pre, move, key):
             return True
         return not fatal_outcomes(model, pre, move, key, self.safety_budget, start, strict=False)
+
+
+def _halved(h: Callable[[Belief], int]) -> Callable[[Belief], int]:
+    return lambda b: h(b) // 2
 
 
 def quick_safe(model: Model, guard: CrateGuard | None, b: Belief, m: Move, key: Situation) -> bool:

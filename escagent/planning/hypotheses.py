@@ -184,6 +184,9 @@ class Hypothetical(Model):
         self.not_assumed = not_assumed if not_assumed is not None else set()
         #: Colours an assumed walk may also pick up (see :meth:`outcomes`).
         self.pickups: set[str] = set()
+        #: Cost walks by shortest paths over the region instead of by Manhattan distance (see
+        #: :meth:`outcomes`).
+        self.exact_walks = False
 
     def region(self, b: Belief) -> int:
         """The verified region, grown from the agent's cell even when it stands on a colour it
@@ -195,6 +198,10 @@ class Hypothetical(Model):
         """The interactions of :meth:`Model.outcomes`, and for each assumed walk into one of
         the ``pickups`` colours empty-handed, also the other favourable outcome: picked up."""
         out = super().outcomes(b, reg)
+        if self.exact_walks:
+            dist = self._distances(b.agent, reg)
+            far = len(b.cells)
+            out = [(dist.get(o.move.approach, far), o) for _, o in out]
         if not self.pickups or b.carrying is not None:
             return out
         extra: list[tuple[int, Outcome]] = []
@@ -206,6 +213,28 @@ class Hypothetical(Model):
                 after = Belief(bytes(cells), b.under, o.move.cell, key.target)
                 extra.append((walk, Outcome(o.move, after, key, assumed=True)))
         return out + extra
+
+    def _distances(self, agent: int, reg: int) -> dict[int, int]:
+        """Steps from ``agent`` to every cell of the region ``reg`` (a mask), by shortest paths:
+        one flood layer per step (a plan whose walks the Manhattan distance underestimates,
+        around a ring, is costed at what it walks)."""
+        n = len(self.geo.step[0])
+        dist: dict[int, int] = {}
+        seen = layer = 1 << (8 * agent)
+        d = 0
+        while layer:
+            raw = layer.to_bytes(n, "little")
+            f = raw.find(1)
+            while f >= 0:
+                dist[f] = d
+                f = raw.find(1, f + 1)
+            grown = layer
+            for k in range(4):
+                grown |= self._shift(layer, k)
+            layer = grown & reg & ~seen
+            seen |= layer
+            d += 1
+        return dist
 
     def interact(self, b: Belief, m: Move) -> Outcome | None:
         o = super().interact(b, m)

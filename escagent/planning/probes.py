@@ -46,12 +46,17 @@ from .believed import (
     colour,
     search,
 )
+from .keyguard import absorbs_key, key_opens_here, only_key
+from .keyguard import mobility as _mobility
 from .reachable import unreachable
 from .spoil import CrateGuard, pushable_to
 
 #: Test classes, in the order they are tried (see the module docstring).
 PLAIN, RELEASE, PICKUP, ABSORB, CARRY_INTO_PICKUP, CARRY_WALK, TRANSFER = range(7)
 KEY_DOOR_PUSH, KEY_CRATE_PUSH, CARRY_PUSH = 7, 8, 9
+#: With the key guard (:class:`TestOrder`'s ``key_guard``): a crate pushed into the level's only
+#: key, asked after everything else.
+KEY_LOSS = 10
 #: Classes whose test may turn the pushed crate into a key crate, and the extra cost per blocked
 #: way of moving that crate afterwards (a key crate that cannot move opens nothing).
 _MAKES_KEY_CRATE = frozenset({ABSORB, TRANSFER})
@@ -66,12 +71,19 @@ class TestOrder:
     Args:
         max_expansions: search budget per test plan (believed states expanded); the final plan to
             the goal gets four times as much.
+        key_guard: where the belief holds a single key, the agent carries none and the
+            memory verified that the key opens a colour present, a push into that key
+            empty-handed (the key may be absorbed into the crate, the way a key
+            crate is made) is asked after every other class (:data:`KEY_LOSS`,
+            :mod:`.keyguard`). Off for the survey (its order is the thesis-level check), on for
+            ``direct``'s fallback.
     """
 
     __test__ = False  # not a pytest class
 
-    def __init__(self, max_expansions: int = 3000) -> None:
+    def __init__(self, max_expansions: int = 3000, key_guard: bool = False) -> None:
         self.max_expansions = max_expansions
+        self.key_guard = key_guard
         self.tried: set[Situation] = set()
         #: Situations a complete search proved out of reach, with the verified rules of that
         #: proof (see :meth:`readmit`).
@@ -89,6 +101,8 @@ class TestOrder:
         unreachable, so the plan found is the one the search finds without the proof)."""
         situations = possible_situations(model, belief)
         wanted = {k: r for k in situations if (r := self.rank(model, k)) is not None}
+        if self.key_guard and only_key(belief) >= 0 and key_opens_here(model, belief):
+            wanted = {k: KEY_LOSS if absorbs_key(k) else r for k, r in wanted.items()}
         hopeless = unreachable(model.k, belief, wanted)
         prune = _either(_dead_crates(model, belief), guard := CrateGuard.of(model, belief))
         for cls in sorted(set(wanted.values())):
@@ -232,17 +246,6 @@ _RANKS: dict[type, Callable[[Model, Any], int | None]] = {
     Press: lambda model, key: PLAIN,
     Release: lambda model, key: RELEASE,
 }
-
-
-def _mobility(model: Model, b: Belief, cell: int) -> int:
-    """In how many directions the crate at ``cell`` could be pushed onto walkable floor."""
-    steps, walkable = model.geo.step, model.walkable
-    count = 0
-    for d in range(4):
-        ahead, behind = steps[d][cell], steps[(d + 2) % 4][cell]
-        if ahead >= 0 and behind >= 0 and walkable[b.cells[ahead]] and walkable[b.cells[behind]]:
-            count += 1
-    return count
 
 
 def possible_situations(model: Model, b: Belief) -> set[Situation]:
