@@ -15,11 +15,20 @@ Each round (:meth:`Direct.next`), before any test of the fixed order
    (walking steps by shortest paths, :func:`walking_steps`), or there is none, the plan is
    executed up to and through its first assumed move, if that test is safe, and on to the next
    assumed move: the environment's events verify or refute the hypothesis on the way, a
-   surprise replans.
+   surprise replans. When the plan found assumes nothing (the verified plan itself), a *tie
+   search* looks once more, with assumed moves free, walks costed by shortest paths
+   (``Hypothetical.exact_walks``) and the relaxed distance itself as heuristic (admissible),
+   for a plan through a test that is no dearer either: lvl_5 along the curriculum, where the
+   walk through the brown ring and the key route both cost 16 by straight lines and the weighted
+   search never looked at the key route (14 steps against 19), and a tie goes to the plan that
+   also teaches the memory something.
 3. Otherwise the caller runs the fixed order's next test (with its crate guard).
 
-**Safety of a hypothetical test** (:func:`quick_safe`, then
-:func:`~.hypotheses.fatal_outcomes` only where the cheap check cannot tell): a walk into a
+**Safety of a hypothetical test** (:func:`~.keyguard.key_wedged`, then :func:`quick_safe`,
+then :func:`~.hypotheses.fatal_outcomes` only where the cheap check cannot tell): a test that
+may spend the level's only key into a crate the agent could then push along fewer than two
+lines is unsafe (the outcome search, bounded, cannot tell that lvl_12's corner crate beside the
+frame, made the key crate, leaves the door shut for good); a walk into a
 colour that cannot be a crate, or a crate pressed onto a button, is safe; a walk into a
 colour that may be a crate and a push into the floor are simulated with the outcome that
 moves the crate one cell, and are safe when the crate guard (:mod:`.spoil`) keeps its crates

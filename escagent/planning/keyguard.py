@@ -2,26 +2,34 @@
 
 A key is used up by the vocabulary's key-crate rules: a crate pushed into the key may absorb it,
 a push while carrying it may turn a crate into a key crate and take the key from the agent.
-Both are irreversible, and a key crate that can never be moved again opens nothing: along the
-one-pass curriculum, ``direct``'s favourable plan on lvl_12 turned the corner crate beside the
-frame into the key crate with the only key and ended with no test left, and the fixed order,
-on the memory lvl_5 leaves (the key picked up and its door known, nothing about crates and
-keys), pushed a crate into the only key first thing.
+Both are irreversible, and a key crate that can never be pushed into a door opens nothing:
+along the one-pass curriculum, ``direct``'s favourable plan on lvl_12 turned the corner crate
+beside the frame into the key crate with the only key and ended with no test left, and the
+fixed order, on the memory lvl_5 leaves (the key picked up and its door known, nothing about
+crates and keys), pushed a crate into the only key first thing.
 
-- :func:`only_key`: where the belief holds exactly one key and the agent carries none.
+- :func:`only_key`: where the belief holds exactly one key and the agent carries none; with
+  :func:`key_opens_here` (the memory verified that the key opens a colour present) the fixed
+  order of ``direct`` asks a push into it (:func:`absorbs_key`) after every other test.
 - :func:`key_risk`: a walk into a colour that may be a crate standing right in front of that
   key (the walk may push the crate into it).
-- :func:`key_wedged`: a test that may spend the only key (a push while carrying it, the only
-  one; a push of a crate into the only key, or a walk that may make one) after which every
-  crate that could hold the key crate is stuck: no line along which it could be pushed onto
-  walkable cells (:func:`mobility`, ignoring whether the agent can get behind it).
+- :func:`key_spent`: a test that may spend the only key (a push while carrying it, the only
+  one; a push of a crate into the only key, or a walk that may make one).
+- :func:`key_wedged`: such a test after which no crate that could hold the key could ever be
+  pushed into a door (:func:`door_feeders`: reverse pushes from every door, optimistic about
+  what the key crate does to the crates it is pushed into, pessimistic about the crates in the
+  agent's way). lvl_12's corner crate has the frame on its right and, below it, a crate
+  that only a push from the corner could carry into the door; the crate of
+  ``keycrate_creation/005`` on the grid's top edge, one line from the door, is not wedged.
 
-Cost: a scan of the cells per test instance, and two or three mobility checks.
+Cost: a scan of the cells per test instance; for a test that may spend the only key, one or
+two reverse floods over the grid. ``direct`` refuses a wedging test (unsafe); the fixed order
+keeps the survey's own ranks for these, since refusing there lost generated levels.
 """
 
 from __future__ import annotations
 
-from escagent.vocab import CRATE_COLOURS, KEY_COLOUR, WALL_COLOUR
+from escagent.vocab import CRATE_COLOURS, GOAL_COLOUR, KEY_COLOUR, WALL_COLOUR
 
 from .believed import CODE, FLOOR, Belief, Model, Move, Push, Situation, Walk
 
@@ -92,8 +100,8 @@ def key_spent(model: Model, key: Situation, b: Belief, m: Move) -> bool:
 
 def key_wedged(model: Model, key: Situation, b: Belief, m: Move) -> bool:
     """Whether the test ``key`` at ``m`` from ``b`` may spend the level's only key
-    (:func:`key_spent`) into a crate the agent could then push along fewer than two lines
-    (:func:`push_sides`), whichever crate takes the key: the mover slid on, or, where
+    (:func:`key_spent`) into a crate from which no push could ever carry it into a door
+    (:func:`door_feeders`), whichever crate takes the key: the mover slid on, or, where
     something stands in its way, the mover where it stands (the key it was pushed into
     gone) or the crate it was pushed into."""
     if not key_spent(model, key, b, m):
@@ -104,34 +112,39 @@ def key_wedged(model: Model, key: Situation, b: Belief, m: Move) -> bool:
     cells = b.cells
     slid = bytearray(cells)
     slid[dest], slid[m.cell] = cells[m.cell], b.under[m.cell]
-    candidates = [(_with(b, slid, m.cell), dest)]
+    candidates = [(bytes(slid), dest)]
     if cells[dest] != FLOOR:
         stays = bytearray(cells)
         if cells[dest] == _KEY:
             stays[dest] = FLOOR  # the key absorbed, the crate where it was
         else:
-            candidates = []  # a crate or a door in the way: the crate does not slide on
-            candidates.append((_with(b, bytearray(cells), m.approach), dest))
-        candidates.append((_with(b, stays, m.approach), m.cell))
-    return all(push_sides(model, after, c) < 2 for after, c in candidates)
+            candidates = [(cells, dest)]  # a crate or a door in the way: nothing slides on
+        candidates.append((bytes(stays), m.cell))
+    return not any(c in door_feeders(model, after) for after, c in candidates)
 
 
-def push_sides(model: Model, b: Belief, cell: int) -> int:
-    """From how many sides the agent, from where it stands in ``b``, can push the crate at
-    ``cell`` into something that may react: the cell behind the crate in its walkable region,
-    the cell ahead in the grid and not the frame (grey stops everything)."""
-    steps = model.geo.step
-    region = model.region(b)
-    frame = CODE[WALL_COLOUR]
-    count = 0
-    for d in range(4):
-        ahead, behind = steps[d][cell], steps[(d + 2) % 4][cell]
-        if ahead < 0 or behind < 0 or b.cells[ahead] == frame:
-            continue
-        if region >> (8 * behind) & 1:
-            count += 1
-    return count
-
-
-def _with(b: Belief, cells: bytearray, agent: int) -> Belief:
-    return Belief(bytes(cells), b.under, agent, None)
+def door_feeders(model: Model, cells: bytes) -> set[int]:
+    """The cells from which a key crate could be pushed, over one or more pushes, into a
+    *door*: a cell of a colour the agent cannot walk on that is neither a crate (or may be
+    one), the frame (grey), the goal nor the key. Each push needs the agent on a walkable
+    cell behind the crate, and moves it onto walkable floor, or into a door, or into another
+    crate (optimistically: the key crate may make that one a key crate, as duplication does).
+    Where the agent can get to is ignored, and crates count as staying where they are."""
+    walkable, steps = model.walkable, model.geo.step
+    crate = {CODE[c] for c in CRATE_COLOURS} | {CODE[c] for c in model.k.pushable}
+    skip = crate | {FLOOR, CODE[WALL_COLOUR], CODE[GOAL_COLOUR], _KEY}
+    doors = [i for i, v in enumerate(cells) if v not in skip and not walkable[v]]
+    live = set(doors)
+    todo = list(doors)
+    while todo:
+        t = todo.pop()
+        for d in range(4):
+            back = (d + 2) % 4
+            c = steps[back][t]  # the key crate came from c, pushed in direction d
+            a = steps[back][c] if c >= 0 else -1  # by the agent standing at a
+            if c < 0 or a < 0 or c in live or not walkable[cells[a]]:
+                continue
+            if walkable[cells[c]] or cells[c] in crate:
+                live.add(c)
+                todo.append(c)
+    return live

@@ -71,6 +71,24 @@ def test_on_a_filled_memory_it_goes_straight_to_the_goal(tmp_path: object) -> No
     assert record.steps <= 50  # measured: 44
 
 
+def test_along_the_curriculum_every_level_is_solved(tmp_path: object) -> None:
+    """One memory along lvl_1, 3, 5, 9, 11, 12, as ``direct`` alone fills it. lvl_5: the key
+    route is as cheap as the verified walk through the brown ring, so the tie search takes it
+    (the oracle's 14 steps). That leaves the key's door known and nothing about crates and keys,
+    the memory on which lvl_12 was lost twice: its favourable plan spent the only key into the
+    crate wedged against the frame, and its fallback order pushed a crate into the only key
+    first; the key guard (``planning/keyguard.py``) refuses the first and asks the second last."""
+    db = f"{tmp_path}/memory.db"
+    records = {}
+    for i, level in enumerate(("lvl_1", "lvl_3", "lvl_5", "lvl_9", "lvl_11", "lvl_12")):
+        agent = ExplorerAgent(memory_db=db, memory="curriculum", episode=i, strategy="direct")
+        records[level] = agent.run(level, seed=0)
+        assert records[level].completed, (level, records[level].error, records[level].plan)
+    assert records["lvl_5"].steps == 14
+    assert records["lvl_5"].tests == ["walk yellow floor", "walk cyan yellow"]
+    assert "push orange yellow floor" not in records["lvl_12"].tests
+
+
 @pytest.fixture(scope="module")
 def small_runs() -> list[tuple[Level, EpisodeRecord]]:
     """The seek tests' 20 random small rooms the oracle solves, played from an empty memory."""
