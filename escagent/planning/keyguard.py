@@ -32,6 +32,7 @@ from __future__ import annotations
 from escagent.vocab import CRATE_COLOURS, GOAL_COLOUR, KEY_COLOUR, WALL_COLOUR
 
 from .believed import CODE, FLOOR, Belief, Model, Move, Push, Situation, Walk
+from .spoil import pushable_to
 
 _KEY = CODE[KEY_COLOUR]
 
@@ -130,21 +131,10 @@ def door_feeders(model: Model, cells: bytes) -> set[int]:
     cell behind the crate, and moves it onto walkable floor, or into a door, or into another
     crate (optimistically: the key crate may make that one a key crate, as duplication does).
     Where the agent can get to is ignored, and crates count as staying where they are."""
-    walkable, steps = model.walkable, model.geo.step
+    walkable = model.walkable
     crate = {CODE[c] for c in CRATE_COLOURS} | {CODE[c] for c in model.k.pushable}
     skip = crate | {FLOOR, CODE[WALL_COLOUR], CODE[GOAL_COLOUR], _KEY}
     doors = [i for i, v in enumerate(cells) if v not in skip and not walkable[v]]
-    live = set(doors)
-    todo = list(doors)
-    while todo:
-        t = todo.pop()
-        for d in range(4):
-            back = (d + 2) % 4
-            c = steps[back][t]  # the key crate came from c, pushed in direction d
-            a = steps[back][c] if c >= 0 else -1  # by the agent standing at a
-            if c < 0 or a < 0 or c in live or not walkable[cells[a]]:
-                continue
-            if walkable[cells[c]] or cells[c] in crate:
-                live.add(c)
-                todo.append(c)
-    return live
+    stand = [bool(walkable[v]) for v in cells]
+    carry = [bool(walkable[v]) or v in crate for v in cells]
+    return pushable_to(model, doors, carry, stand)

@@ -107,9 +107,13 @@ def _live_cells(
     return pushable_to(model, buttons, free)
 
 
-def pushable_to(model: Model, targets: list[int], free: list[bool]) -> set[int]:
+def pushable_to(
+    model: Model, targets: list[int], free: list[bool], stand: list[bool] | None = None
+) -> set[int]:
     """The cells a crate could be pushed from onto one of ``targets``: reverse pushes from every
-    target, each needing the crate's cell and the pushing agent's cell to be ``free``."""
+    target, each needing the crate's cell to be ``free`` and the pushing agent's cell to be
+    ``stand`` (default: ``free`` too)."""
+    stand = free if stand is None else stand
     steps = model.geo.step
     live = set(targets)
     todo = list(targets)
@@ -119,7 +123,7 @@ def pushable_to(model: Model, targets: list[int], free: list[bool]) -> set[int]:
             back = (d + 2) % 4
             c = steps[back][t]  # the crate came from c, pushed in direction d
             a = steps[back][c] if c >= 0 else -1  # by an agent standing at a
-            if c < 0 or a < 0 or c in live or not free[c] or not free[a]:
+            if c < 0 or a < 0 or c in live or not free[c] or not stand[a]:
                 continue
             live.add(c)
             todo.append(c)
