@@ -1,18 +1,22 @@
 """The trained embedded planner against its floors and ceilings, on paired levels and seeds.
 
 Usage: nice -n 10 .venv/bin/python benchmarks/trained_planner.py [-l lvl_1 -l lvl_3]
-       [--seeds 10] [--rows trained-feedback,random-choices] [--adapter planner]
+       [--seeds 10] [--rows trained-feedback,random-choices] [--adapter planner] [--llm-calls 6]
        [--records out.jsonl] [--out out.json]
 
-Rows (:data:`ROWS`) share one budget (300 environment steps, 6 planner calls, one choice per
-reply under ``--actions choices``): the trained planner (the shipped LoRA adapter on the embedded
-Gemma 3 270M, ``--backend-opt adapter=NAME``) under feedback and discovery, the same model
-single-shot with the thesis prompt, the untrained Gemma under the same loop, the random-choice
-planner, a script that always answers option 1 (``always-first``: the menu's top-ranked option),
-the LLM-free explorer and the oracle. Per row: solved with a 95% Wilson interval, median
-seconds per planner decision (LLM-call latency), and McNemar's exact test of each row against the
-random-choice planner on the same (level, seed) pairs, plus the trained planner's single-shot vs
-feedback and discovery (world model) vs feedback contrasts.
+Rows (:func:`rows`) share one budget (300 environment steps, ``--llm-calls`` planner calls,
+default 6, one choice per reply under ``--actions choices``): the trained planner (the shipped
+LoRA adapter on the embedded Gemma 3 270M, ``--backend-opt adapter=NAME``) under feedback and
+discovery, the same model single-shot with the thesis prompt, the untrained Gemma under the same
+loop, the random-choice planner, a script that always answers option 1 (``always-first``: the
+menu's top-ranked option), ``follow-advice`` (a script in the discovery loop answering the option
+its ``[Safe experiment]`` section names, option 1 where it names none: a planner that copies the
+explorer's advice perfectly), the LLM-free explorer and the oracle. A trained planner that scores
+like ``follow-advice`` passes on the explorer's decision, not its own. Per row: solved with a 95%
+Wilson interval, median seconds per planner decision (LLM-call latency), and McNemar's exact
+test of each row against the random-choice planner on the same (level, seed) pairs, plus the
+trained planner's single-shot vs feedback, discovery (world model) vs feedback and discovery vs
+follow-advice contrasts.
 
 Every row but the random-choice planner is deterministic on a level without a random goal (the
 thesis' levels): greedy decoding, LLM-free experts. With ``--replay`` (the default) such a row
@@ -50,17 +54,20 @@ def _embedded(adapter: str) -> dict[str, Any]:
     return {"backend": "llamacpp", "backend_options": {"n_threads": 1, "adapter": adapter}}
 
 
-def rows(adapter: str) -> dict[str, tuple[str, dict[str, Any]]]:
-    """Row label -> (agent name, options); ``adapter`` is the trained adapter's name or path."""
+def rows(adapter: str, llm_calls: int = 6) -> dict[str, tuple[str, dict[str, Any]]]:
+    """Row label -> (agent name, options); ``adapter`` is the trained adapter's name or path,
+    ``llm_calls`` the planner calls of every closed-loop row."""
     trained, base = _embedded(adapter), _embedded("none")
+    loop = {**_LOOP, "llm_calls": llm_calls}
     return {
-        "trained-feedback": ("feedback", {**_LOOP, **trained}),
-        "trained-discovery": ("discovery", {**_LOOP, **trained, **_MEMORY}),
+        "trained-feedback": ("feedback", {**loop, **trained}),
+        "trained-discovery": ("discovery", {**loop, **trained, **_MEMORY}),
         "trained-single-shot": ("single-shot", {**trained, "max_tokens": 256}),
-        "gemma-feedback": ("feedback", {**_LOOP, **base}),
-        "gemma-discovery": ("discovery", {**_LOOP, **base, **_MEMORY}),
-        "random-choices": ("feedback", {**_LOOP, "backend": "random"}),
-        "always-first": ("feedback", {**_LOOP, "backend": ALWAYS_FIRST}),
+        "gemma-feedback": ("feedback", {**loop, **base}),
+        "gemma-discovery": ("discovery", {**loop, **base, **_MEMORY}),
+        "random-choices": ("feedback", {**loop, "backend": "random"}),
+        "always-first": ("feedback", {**loop, "backend": ALWAYS_FIRST}),
+        "follow-advice": ("discovery", {**loop, **_MEMORY, "backend": FOLLOW_ADVICE}),
         "explorer": ("explorer", {**_MEMORY, "max_steps": 300}),
         "oracle": ("oracle", {}),
     }
@@ -71,13 +78,27 @@ def rows(adapter: str) -> dict[str, tuple[str, dict[str, Any]]]:
 ALWAYS_FIRST = "always-first"
 
 
+#: The ``follow-advice`` row's backend: a script answering the option the turn's
+#: ``[Safe experiment]`` section names (1 where it names none).
+FOLLOW_ADVICE = "follow-advice"
+
+
+def _follow_advice(messages: Any, schema: Any) -> dict[str, Any]:
+    from escagent.planning.advice import advised_option
+
+    number = advised_option(messages[-1].content)
+    return {"choice": number or 1, "reasoning": "the option the advice names"}
+
+
 def _built(options: dict[str, Any]) -> dict[str, Any]:
-    if options.get("backend") != ALWAYS_FIRST:
-        return options
     from escagent.backends import ScriptedBackend
 
-    reply = {"choice": 1, "reasoning": "always the first option"}
-    return {**options, "backend": ScriptedBackend([reply] * options["llm_calls"])}
+    if options.get("backend") == ALWAYS_FIRST:
+        reply = {"choice": 1, "reasoning": "always the first option"}
+        return {**options, "backend": ScriptedBackend([reply] * options["llm_calls"])}
+    if options.get("backend") == FOLLOW_ADVICE:
+        return {**options, "backend": ScriptedBackend(_follow_advice)}
+    return options
 
 
 CONTRASTS = [
@@ -85,6 +106,7 @@ CONTRASTS = [
     ("trained-discovery", "trained-feedback"),
     ("trained-feedback", "gemma-feedback"),
     ("trained-feedback", "always-first"),
+    ("trained-discovery", "follow-advice"),
 ]
 FLOOR = "random-choices"
 
@@ -105,6 +127,10 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--adapter", default="planner", help="trained adapter: name or path")
     parser.add_argument("--rows", default="", help="comma-separated rows (default: all)")
+    parser.add_argument(
+        "--llm-calls", type=int, default=_LOOP["llm_calls"],
+        help="planner calls of every closed-loop row",
+    )  # fmt: skip
     parser.add_argument("--records", default="", help="append every episode record (JSONL)")
     add_out(parser, "write the summary here (JSON)")
     parser.add_argument(
@@ -112,7 +138,7 @@ def main() -> None:
         help="play every seed of deterministic rows too",
     )  # fmt: skip
     args = parse(parser)
-    table = rows(args.adapter)
+    table = rows(args.adapter, args.llm_calls)
     chosen = [r for r in args.rows.split(",") if r] or list(table)
     unknown = [r for r in chosen if r not in table]
     if unknown:

@@ -18,6 +18,7 @@ from typing import Any
 
 from escagent.backends.base import ChatMessage
 from escagent.backends.chat_text import END_OF_TURN, gemma_prompt
+from escagent.planning.advice import advised_option
 from escagent.types import TrainExample
 
 #: The reply text before the chosen number (see :func:`escagent.train.teacher.reply_text`).
@@ -39,6 +40,10 @@ class Encoded:
     level: str
     choice_at: int  # index of the chosen number's first token in ``reply``
     weight: float = 1.0  # the example's weight in the loss (see ``FitConfig.balance``)
+    condition: str = ""  # the data condition (world model and expert) the example comes from
+    # The option the prompt's [Safe experiment] section names, if any: a model may score by
+    # copying it, so the held-out metrics count what copying it alone scores.
+    advised: int | None = None
 
     @property
     def length(self) -> int:
@@ -60,7 +65,21 @@ def encode(example: TrainExample, tokenizer: Any) -> Encoded:
             f"a reply of level {example.level} does not start with {CHOICE_PREFIX!r}: the data "
             "must be one-choice replies of the choices interface (escagent train data)"
         )
-    return Encoded(prompt, reply, example.choice, example.options, example.level, len(prefix))
+    return Encoded(
+        prompt,
+        reply,
+        example.choice,
+        example.options,
+        example.level,
+        len(prefix),
+        condition=example.condition,
+        advised=advised_option(_last_user(messages)),
+    )
+
+
+def _last_user(messages: Sequence[ChatMessage]) -> str:
+    """The text of the turn's user message (where the [Safe experiment] section is)."""
+    return next((m.content for m in reversed(messages) if m.role == "user"), "")
 
 
 def choice_weights(choices: Sequence[int], balance: float) -> list[float]:

@@ -53,7 +53,7 @@ from .examples import (
     schedule,
     split_levels,
 )
-from .stack import LowerCache, Stack, baselines, batch_loss, evaluate
+from .stack import LowerCache, Stack, baselines, batch_loss, condition_baselines, evaluate
 
 #: Every projection of a Gemma decoder layer (what llama.cpp's LoRA format can hold).
 ALL_PROJECTIONS = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj")
@@ -117,6 +117,8 @@ class Metrics(BaseModel):
     heldout_picks_one_before: float | None = None
     heldout_picks_one_after: float | None = None
     heldout_baselines: dict[str, float] = Field(default_factory=dict)
+    #: per data condition: the baselines and the model's accuracy before and after training
+    heldout_by_condition: dict[str, dict[str, float]] = Field(default_factory=dict)
     train_loss_last: float | None
     trainable_parameters: int
     log: list[dict[str, float]] = Field(default_factory=list)
@@ -315,12 +317,24 @@ def _train(
         heldout_picks_one_before=before.get("picks_one"),
         heldout_picks_one_after=after.get("picks_one"),
         heldout_baselines=baselines(heldout, train),
+        heldout_by_condition=_by_condition(heldout, before, after),
         train_loss_last=last,
         trainable_parameters=sum(p.numel() for p in params),
         log=log,
     )
     (out / "metrics.json").write_text(metrics.model_dump_json(indent=2) + "\n", encoding="utf-8")
     return metrics
+
+
+def _by_condition(
+    heldout: Sequence[Encoded], before: dict[str, Any], after: dict[str, Any]
+) -> dict[str, dict[str, float]]:
+    """:func:`condition_baselines` with the model's accuracy before and after training."""
+    table = condition_baselines(heldout)
+    for when, result in (("before", before), ("after", after)):
+        for condition, accuracy in result.get("accuracy_by_condition", {}).items():
+            table[condition][f"choice_accuracy_{when}"] = accuracy
+    return table
 
 
 def _fingerprint(config: FitConfig, train: Sequence[Encoded], heldout: Sequence[Encoded]) -> str:

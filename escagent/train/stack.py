@@ -172,11 +172,12 @@ def predicted_choices(
 
 class Eval(BaseModel):
     """Held-out numbers of one evaluation: loss, how often the grammar-greedy (teacher-forced)
-    number is the expert's, and how often it is 1."""
+    number is the expert's, how often it is 1, and the accuracy within each data condition."""
 
     loss: float
     choice_accuracy: float
     picks_one: float
+    accuracy_by_condition: dict[str, float] = {}
 
 
 def evaluate(
@@ -202,10 +203,14 @@ def evaluate(
             picks += predicted_choices(choice_logits, chosen, digits, ends)
     ordered = [items[i] for group in batches(items, batch) for i in group]
     hits = [p == e.choice for p, e in zip(picks, ordered, strict=True)]
+    by_condition: dict[str, list[bool]] = {}
+    for hit, item in zip(hits, ordered, strict=True):
+        by_condition.setdefault(item.condition, []).append(hit)
     return Eval(
         loss=total / tokens,
         choice_accuracy=sum(hits) / len(hits),
         picks_one=sum(p == 1 for p in picks) / len(picks),
+        accuracy_by_condition={c: sum(h) / len(h) for c, h in sorted(by_condition.items())},
     )
 
 
@@ -213,7 +218,9 @@ def baselines(items: Sequence[Encoded], train: Sequence[Encoded]) -> dict[str, f
     """What choosing without reading the prompt scores on the held-out decisions: always option
     1, always the training data's most frequent number, always the held-out decisions' own most
     frequent number (an upper bound for any constant answer), and a uniform random choice
-    (expected)."""
+    (expected). Beside them, what copying the option the [Safe experiment] advice names scores
+    (option 1 where it names none), and how often it names one: a model that only learned to
+    copy the advice passes on the explorer's decision, not its own."""
     if not items:
         return {}
     held = Counter(e.choice for e in items)
@@ -224,4 +231,31 @@ def baselines(items: Sequence[Encoded], train: Sequence[Encoded]) -> dict[str, f
         "train_majority_number": float(common),
         "heldout_majority": held.most_common(1)[0][1] / len(items),
         "uniform_random": sum(1 / e.options for e in items) / len(items),
+        **_advice_rates(items),
+    }
+
+
+def _advice_rates(items: Sequence[Encoded]) -> dict[str, float]:
+    """``follow_advice`` (the advised option, else 1, is the expert's) and ``advice_named``."""
+    follow = sum(e.choice == (e.advised or 1) for e in items)
+    return {
+        "follow_advice": follow / len(items),
+        "advice_named": sum(e.advised is not None for e in items) / len(items),
+    }
+
+
+def condition_baselines(items: Sequence[Encoded]) -> dict[str, dict[str, float]]:
+    """Per data condition: its held-out decisions, always-1, uniform random and the advice
+    rates of :func:`baselines` (conditions with advice and without it score differently)."""
+    groups: dict[str, list[Encoded]] = {}
+    for item in items:
+        groups.setdefault(item.condition, []).append(item)
+    return {
+        condition: {
+            "decisions": float(len(group)),
+            "always_1": sum(e.choice == 1 for e in group) / len(group),
+            "uniform_random": sum(1 / e.options for e in group) / len(group),
+            **_advice_rates(group),
+        }
+        for condition, group in sorted(groups.items())
     }

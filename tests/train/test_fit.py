@@ -64,6 +64,25 @@ def test_one_step_writes_a_peft_adapter_and_metrics(toy_run) -> None:
     assert set(metrics.heldout_baselines) >= {"always_1", "uniform_random", "heldout_majority"}
     assert metrics.heldout_picks_one_after in (0.0, 1.0)  # one held-out decision
     assert metrics.heldout_choice_accuracy_after in (0.0, 1.0)
+    assert metrics.heldout_baselines["advice_named"] == 0  # the gold condition has no advice
+    gold = metrics.heldout_by_condition["gold"]
+    assert gold["decisions"] == 1
+    assert gold["choice_accuracy_after"] == metrics.heldout_choice_accuracy_after
+
+
+def test_encoded_discovery_decisions_know_the_advised_option(gemma_base) -> None:
+    _, tokenizer = gemma_base
+    _, examples = collect(
+        mixes=("false_wall",), sizes=("8x8",), per_mix=1, seed=5, conditions=("discovered",),
+        histories=(1,),
+    )  # fmt: skip
+    encoded = [encode(e, tokenizer) for e in examples]
+    assert encoded and all(e.condition == "discovered" for e in encoded)
+    named = [e for e in encoded if e.advised is not None]
+    assert named, "the discovery prompts carry a [Safe experiment] section naming an option"
+    for example, item in zip(examples, encoded, strict=True):
+        text = example.messages[-1]["content"]
+        assert (f"Menu option {item.advised} " in text) == (item.advised is not None)
 
 
 def test_only_reply_tokens_are_targets(toy_examples, gemma_base) -> None:

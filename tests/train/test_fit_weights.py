@@ -10,12 +10,16 @@ from pydantic import ValidationError
 
 from escagent.train.examples import Encoded, FitError, choice_weights
 from escagent.train.fit import FitConfig, prepare
-from escagent.train.stack import baselines, predicted_choices
+from escagent.train.stack import baselines, condition_baselines, predicted_choices
 from escagent.types import TrainExample
 
 
-def item(choice: int, options: int = 12) -> Encoded:
-    return Encoded([2, 5], [7, 8, 9], choice, options, "lvl", 1)
+def item(
+    choice: int, options: int = 12, condition: str = "", advised: int | None = None
+) -> Encoded:
+    return Encoded(
+        [2, 5], [7, 8, 9], choice, options, "lvl", 1, condition=condition, advised=advised
+    )
 
 
 def test_balance_gives_every_chosen_number_the_same_total_weight() -> None:
@@ -71,6 +75,24 @@ def test_baselines_on_the_held_out_decisions() -> None:
     assert base["always_1"] == 0.25 and base["train_majority"] == 0.25
     assert base["train_majority_number"] == 1 and base["heldout_majority"] == 0.5
     assert base["uniform_random"] == pytest.approx((0.5 + 0.5 + 0.25 + 0.25) / 4)
+
+
+def test_copying_the_advice_is_a_baseline_of_its_own() -> None:
+    # two decisions with advice (one follows it), two without (one is option 1)
+    held = [
+        item(3, 4, "discovered", advised=3),
+        item(2, 4, "discovered", advised=1),
+        item(1, 2, "none"),
+        item(2, 2, "none"),
+    ]
+    base = baselines(held, held)
+    assert base["follow_advice"] == 0.5  # 3 (advised) and 1 (no advice: option 1)
+    assert base["advice_named"] == 0.5
+    table = condition_baselines(held)
+    assert set(table) == {"discovered", "none"}
+    assert table["discovered"]["decisions"] == 2
+    assert table["discovered"]["follow_advice"] == 0.5 and table["discovered"]["always_1"] == 0
+    assert table["none"]["advice_named"] == 0 and table["none"]["always_1"] == 0.5
 
 
 def test_a_condition_missing_from_the_data_is_refused() -> None:

@@ -1,0 +1,51 @@
+"""``benchmarks/trained_planner.py``'s scripted rows: ``follow-advice`` copies the option the
+discovery turn's ``[Safe experiment]`` section names (the ceiling of a model that learned only to
+copy the advice), ``always-first`` answers 1; both run through the real loop at the row budget."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from escagent.agents import make_agent
+from escagent.planning.advice import advised_option
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+@pytest.fixture
+def trained_planner(monkeypatch: pytest.MonkeyPatch) -> ModuleType:
+    monkeypatch.syspath_prepend(str(BENCHMARKS))  # it imports its sibling cli_options
+    spec = importlib.util.spec_from_file_location(
+        "trained_planner", BENCHMARKS / "trained_planner.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_call_budget_reaches_every_closed_loop_row(trained_planner: ModuleType) -> None:
+    table = trained_planner.rows("planner", llm_calls=17)
+    for label, (agent, options) in table.items():
+        if agent in ("feedback", "discovery"):
+            assert options["llm_calls"] == 17, label
+    assert trained_planner.rows("planner")["follow-advice"][1]["llm_calls"] == 6
+
+
+def test_follow_advice_answers_the_advised_option_and_solves_lvl_1(
+    trained_planner: ModuleType,
+) -> None:
+    agent, options = trained_planner.rows("planner", llm_calls=20)["follow-advice"]
+    record = make_agent(agent, **trained_planner._built(options)).run("lvl_1", seed=0)
+    assert record.completed
+    named = 0
+    for turn in record.turns:
+        assert turn.call is not None
+        advised = advised_option(turn.call.messages[-1]["content"])
+        named += advised is not None
+        assert turn.call.parsed is not None and turn.call.parsed["choice"] == (advised or 1)
+    assert named >= 1  # the advice named an option at least once, and it was the one taken
