@@ -45,6 +45,12 @@ def _layouts() -> list[Any]:
     return [ABOVE_GAP, EDGE_CRATE, CRATE_GAP, KEY_POCKET, DISTRACTOR, TWO_BUTTONS]
 
 
+def follow_reply(messages: Any, schema: Any) -> dict[str, Any]:
+    """A scripted planner's reply that copies the option the turn's ``[Safe experiment]``
+    section names (option 1 where it names none)."""
+    return {"reasoning": "", "choice": advised_option(messages[-1].content) or 1}
+
+
 def play(level: Any, planner: str) -> dict[str, Any]:
     """One episode of ``planner`` (``follow`` or ``option 1``) with the advisor timed."""
     times: list[float] = []
@@ -59,8 +65,9 @@ def play(level: Any, planner: str) -> dict[str, Any]:
         return out
 
     def reply(messages: Any, schema: Any) -> dict[str, Any]:
-        number = advised_option(messages[-1].content) if planner == "follow" else None
-        return {"reasoning": "", "choice": number or 1}
+        if planner == "follow":
+            return follow_reply(messages, schema)
+        return {"reasoning": "", "choice": 1}
 
     advice_module.Advisor.advise = timed  # type: ignore[method-assign]
     try:

@@ -83,13 +83,6 @@ ALWAYS_FIRST = "always-first"
 FOLLOW_ADVICE = "follow-advice"
 
 
-def _follow_advice(messages: Any, schema: Any) -> dict[str, Any]:
-    from escagent.planning.advice import advised_option
-
-    number = advised_option(messages[-1].content)
-    return {"choice": number or 1, "reasoning": "the option the advice names"}
-
-
 def _built(options: dict[str, Any]) -> dict[str, Any]:
     from escagent.backends import ScriptedBackend
 
@@ -97,7 +90,9 @@ def _built(options: dict[str, Any]) -> dict[str, Any]:
         reply = {"choice": 1, "reasoning": "always the first option"}
         return {**options, "backend": ScriptedBackend([reply] * options["llm_calls"])}
     if options.get("backend") == FOLLOW_ADVICE:
-        return {**options, "backend": ScriptedBackend(_follow_advice)}
+        from discovery_advice import follow_reply  # the same scripted copier
+
+        return {**options, "backend": ScriptedBackend(follow_reply)}
     return options
 
 

@@ -317,7 +317,7 @@ def _train(
         heldout_picks_one_before=before.get("picks_one"),
         heldout_picks_one_after=after.get("picks_one"),
         heldout_baselines=baselines(heldout, train),
-        heldout_by_condition=_by_condition(heldout, before, after),
+        heldout_by_condition=_by_condition(heldout, train, before, after),
         train_loss_last=last,
         trainable_parameters=sum(p.numel() for p in params),
         log=log,
@@ -327,10 +327,13 @@ def _train(
 
 
 def _by_condition(
-    heldout: Sequence[Encoded], before: dict[str, Any], after: dict[str, Any]
+    heldout: Sequence[Encoded],
+    train: Sequence[Encoded],
+    before: dict[str, Any],
+    after: dict[str, Any],
 ) -> dict[str, dict[str, float]]:
     """:func:`condition_baselines` with the model's accuracy before and after training."""
-    table = condition_baselines(heldout)
+    table = condition_baselines(heldout, train)
     for when, result in (("before", before), ("after", after)):
         for condition, accuracy in result.get("accuracy_by_condition", {}).items():
             table[condition][f"choice_accuracy_{when}"] = accuracy

@@ -244,18 +244,15 @@ def _advice_rates(items: Sequence[Encoded]) -> dict[str, float]:
     }
 
 
-def condition_baselines(items: Sequence[Encoded]) -> dict[str, dict[str, float]]:
-    """Per data condition: its held-out decisions, always-1, uniform random and the advice
-    rates of :func:`baselines` (conditions with advice and without it score differently)."""
+def condition_baselines(
+    items: Sequence[Encoded], train: Sequence[Encoded]
+) -> dict[str, dict[str, float]]:
+    """Per data condition: its held-out decisions and :func:`baselines` on them (conditions with
+    advice and without it score differently)."""
     groups: dict[str, list[Encoded]] = {}
     for item in items:
         groups.setdefault(item.condition, []).append(item)
     return {
-        condition: {
-            "decisions": float(len(group)),
-            "always_1": sum(e.choice == 1 for e in group) / len(group),
-            "uniform_random": sum(1 / e.options for e in group) / len(group),
-            **_advice_rates(group),
-        }
+        condition: {"decisions": float(len(group)), **baselines(group, train)}
         for condition, group in sorted(groups.items())
     }

@@ -88,7 +88,7 @@ def test_copying_the_advice_is_a_baseline_of_its_own() -> None:
     base = baselines(held, held)
     assert base["follow_advice"] == 0.5  # 3 (advised) and 1 (no advice: option 1)
     assert base["advice_named"] == 0.5
-    table = condition_baselines(held)
+    table = condition_baselines(held, held)
     assert set(table) == {"discovered", "none"}
     assert table["discovered"]["decisions"] == 2
     assert table["discovered"]["follow_advice"] == 0.5 and table["discovered"]["always_1"] == 0
