@@ -28,6 +28,20 @@ def fit(
     top_layers: int = typer.Option(4, "--top-layers", min=1, help="Top layers with LoRA."),
     lr: float = typer.Option(3e-4, "--lr", min=0.0, help="Learning rate."),
     warmup: int = typer.Option(5, "--warmup", min=0, help="Linear warm-up steps."),
+    decay_to: float | None = typer.Option(
+        None,
+        "--decay-to",
+        min=0.0,
+        max=1.0,
+        help="Cosine fall of the learning rate after the warm-up to lr x DECAY_TO at the last "
+        "step (default: constant).",
+    ),
+    init_from: Path | None = typer.Option(
+        None,
+        "--init-from",
+        help="Start from this peft adapter's LoRA weights (another run's OUT/adapter; same "
+        "--rank, --alpha, --top-layers).",
+    ),
     seed: int = typer.Option(0, "--seed", help="Seed (held-out levels, order, init)."),
     heldout: float = typer.Option(0.15, "--heldout", min=0.0, max=0.9, help="Levels held out."),
     eval_examples: int = typer.Option(12, "--eval-examples", min=0, help="Held-out examples."),
@@ -79,6 +93,8 @@ def fit(
             batch=batch,
             lr=lr,
             warmup=warmup,
+            decay_to=decay_to,
+            init_from=str(init_from) if init_from is not None else None,
             seed=seed,
             heldout=heldout,
             eval_examples=eval_examples,

@@ -49,7 +49,8 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"{', '.join(config['targets'])} of the top {layers} of 18 decoder layers "
         f"({metrics['trainable_parameters']} trainable parameters)",
         f"- {metrics['steps']} AdamW steps of {config['batch']} examples (grouped by length), "
-        f"lr {config['lr']} with {config['warmup']} warm-up steps, seed {config['seed']}; loss on "
+        f"lr {config['lr']} with {config['warmup']} warm-up steps{_decay(config)}, seed "
+        f"{config['seed']}{_start(config)}; loss on "
         f"the reply tokens only, the chosen number's tokens weighted "
         f"{config.get('choice_weight', 1.0)}x, examples weighted by (count of their chosen "
         f"number) ** -{config.get('balance', 0.0)}",
@@ -110,3 +111,15 @@ def ship(run: Path, to: Path) -> Path:
     metrics = json.loads(metrics_file.read_text(encoding="utf-8"))
     (to / "README.md").write_text(card_text(metrics), encoding="utf-8")
     return to
+
+
+def _decay(config: dict[str, Any]) -> str:
+    """How the learning rate fell after the warm-up (nothing when it stayed constant)."""
+    floor = config.get("decay_to")
+    return "" if floor is None else f", then a cosine fall to lr x {floor} at the last step"
+
+
+def _start(config: dict[str, Any]) -> str:
+    """Where the LoRA weights started when not from peft's initialisation."""
+    start = config.get("init_from")
+    return "" if start is None else f", starting from the adapter `{Path(start).name}` ({start})"

@@ -72,6 +72,20 @@ class FitConfig(BaseModel):
     batch: int = Field(2, ge=1, description="examples per step (grouped by length).")
     lr: float = Field(3e-4, gt=0, description="AdamW learning rate (linear warm-up).")
     warmup: int = Field(5, ge=0, description="warm-up steps.")
+    decay_to: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="after the warm-up the learning rate falls along a cosine to lr x decay_to "
+        "at the last step (None: it stays at lr). A constant rate on batches of 2 leaves the "
+        "held-out choice swinging between checkpoints; a falling one lets the run settle.",
+    )
+    init_from: str | None = Field(
+        None,
+        description="a peft adapter folder (e.g. another run's OUT/adapter or a checkpoint's) "
+        "whose LoRA weights start this run instead of peft's initialisation (same rank, alpha, "
+        "layers and projections); the optimiser starts afresh.",
+    )
     seed: int = 0
     heldout: float = Field(0.15, ge=0, lt=1, description="fraction of levels held out.")
     eval_examples: int = Field(12, ge=0, description="held-out examples evaluated each time.")
@@ -238,6 +252,8 @@ def _train(
     fingerprint = _fingerprint(config, train, heldout)
     step, log, before = 0, [], None
     state_file = checkpoint / "state.pt"
+    if config.init_from is not None:  # a checkpoint below, if any, overrides it
+        _load_start(peft_model, Path(config.init_from), config)
     if state_file.is_file():
         state = torch.load(state_file, weights_only=False)
         if state["fingerprint"] != fingerprint:
@@ -258,9 +274,8 @@ def _train(
     while step < config.steps:
         peft_model.train()
         items = [train[i] for i in groups[plan[step]]]
-        scale = min(1.0, (step + 1) / config.warmup) if config.warmup else 1.0
         for group in optimiser.param_groups:
-            group["lr"] = config.lr * scale
+            group["lr"] = learning_rate(config, step)
         loss, _, _, _ = batch_loss(stack, cache, items, config.choice_weight)
         loss.backward()
         optimiser.step()
@@ -340,10 +355,76 @@ def _by_condition(
     return table
 
 
+def learning_rate(config: FitConfig, step: int) -> float:
+    """The learning rate of optimiser step ``step`` (0-based): a linear warm-up to ``lr``, then
+    ``lr`` or, with ``decay_to``, a cosine from ``lr`` at the warm-up's end to ``lr x decay_to``
+    at the last step."""
+    if config.warmup and step < config.warmup:
+        return config.lr * (step + 1) / config.warmup
+    if config.decay_to is None:
+        return config.lr
+    span = config.steps - 1 - config.warmup
+    done = min(1.0, (step - config.warmup) / span) if span > 0 else 1.0
+    floor = config.lr * config.decay_to
+    return floor + (config.lr - floor) * 0.5 * (1.0 + math.cos(math.pi * done))
+
+
+def _load_start(peft_model: Any, folder: Path, config: FitConfig) -> None:
+    """Start the LoRA weights from the adapter in ``folder`` (``init_from``), checked first to
+    have this run's shape: a mismatch would silently train a half-initialised adapter."""
+    from peft import set_peft_model_state_dict
+    from safetensors.torch import load_file
+
+    weights, settings = folder / "adapter_model.safetensors", folder / "adapter_config.json"
+    if not weights.is_file() or not settings.is_file():
+        raise FitError(
+            f"--init-from {folder}: no peft adapter there (adapter_model.safetensors and "
+            "adapter_config.json); give a run's OUT/adapter or OUT/checkpoint/adapter"
+        )
+    theirs = json.loads(settings.read_text(encoding="utf-8"))
+    layers = peft_model.base_model.model.config.num_hidden_layers
+    mine = {
+        "r": config.rank,
+        "lora_alpha": config.alpha,
+        "layers_to_transform": list(range(layers - config.top_layers, layers)),
+        "target_modules": sorted(config.targets),
+    }
+    found = {
+        "r": theirs.get("r"),
+        "lora_alpha": theirs.get("lora_alpha"),
+        "layers_to_transform": theirs.get("layers_to_transform"),
+        "target_modules": sorted(theirs.get("target_modules") or []),
+    }
+    if found != mine:
+        raise FitError(
+            f"--init-from {folder}: its adapter has {found}, this run {mine}; give the same "
+            "--rank, --alpha and --top-layers as the run that made it"
+        )
+    result: Any = set_peft_model_state_dict(peft_model, load_file(str(weights)))
+    unexpected = list(getattr(result, "unexpected_keys", ()))
+    if unexpected:
+        raise FitError(
+            f"--init-from {folder}: {len(unexpected)} weights fit no LoRA layer of this run "
+            f"(e.g. {unexpected[0]})"
+        )
+
+
+def _adapter_digest(folder: str) -> str:
+    path = Path(folder) / "adapter_model.safetensors"
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else "missing"
+
+
 def _fingerprint(config: FitConfig, train: Sequence[Encoded], heldout: Sequence[Encoded]) -> str:
     settings = config.model_dump(mode="json")
-    for free in ("threads", "steps", "checkpoint_every"):  # a run may be resumed with more steps
-        settings.pop(free)
+    # a run may be resumed with more steps, unless the learning rate's fall depends on them
+    free = ("threads", "checkpoint_every") + (("steps",) if config.decay_to is None else ())
+    for name in free:
+        settings.pop(name)
+    for name in ("decay_to", "init_from"):  # unset: runs made before these settings still resume
+        if settings[name] is None:
+            settings.pop(name)
+    if config.init_from is not None:  # the starting weights, not just where they were
+        settings["init_from"] = [config.init_from, _adapter_digest(config.init_from)]
     keys = [e.key() for e in train] + ["|"] + [e.key() for e in heldout]
     return hashlib.sha256(json.dumps([settings, keys]).encode()).hexdigest()
 

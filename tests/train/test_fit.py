@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -108,6 +109,27 @@ def test_a_run_resumes_from_its_checkpoint(toy_run, toy_examples, gemma_base) ->
     assert seen == [2] and resumed.steps == 2  # step 1 came from the checkpoint
     assert resumed.log[0] == first.log[0] and len(resumed.log) == 2
     assert resumed.heldout_loss_before == first.heldout_loss_before
+
+
+def test_a_run_starts_from_another_runs_adapter(
+    toy_run, toy_examples, gemma_base, tmp_path
+) -> None:
+    out, _ = toy_run
+    model, tokenizer = gemma_base
+    start = tmp_path / "start"
+    shutil.copytree(out / "adapter", start)  # as it is now (another test may resume the run)
+    ended = json.loads((out / "metrics.json").read_text())["heldout_loss_after"]
+    warm = CONFIG.model_copy(update={"init_from": str(start)})
+    metrics = fit(toy_examples, tmp_path / "warm", warm, model=model, tokenizer=tokenizer)
+    # evaluated before its first step, the warm run is where the other run ended
+    assert metrics.heldout_loss_before == pytest.approx(ended, rel=1e-4)
+    assert metrics.config["init_from"] == str(start)
+    with pytest.raises(FitError, match="same --rank"):
+        fit(toy_examples, tmp_path / "r4", warm.model_copy(update={"rank": 4}), model=model,
+            tokenizer=tokenizer)  # fmt: skip
+    with pytest.raises(FitError, match="no peft adapter there"):
+        fit(toy_examples, tmp_path / "none", CONFIG.model_copy(update={"init_from": str(tmp_path)}),
+            model=model, tokenizer=tokenizer)  # fmt: skip
 
 
 def test_the_reloaded_adapter_makes_a_valid_choice(toy_run, toy_examples, gemma_base) -> None:

@@ -4,12 +4,14 @@ chosen number's extra loss weight, and the number grammar-greedy decoding writes
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 import torch
 from pydantic import ValidationError
 
 from escagent.train.examples import Encoded, FitError, choice_weights
-from escagent.train.fit import FitConfig, prepare
+from escagent.train.fit import FitConfig, learning_rate, prepare
 from escagent.train.stack import baselines, condition_baselines, predicted_choices
 from escagent.types import TrainExample
 
@@ -102,3 +104,37 @@ def test_a_condition_missing_from_the_data_is_refused() -> None:
     )  # fmt: skip
     with pytest.raises(FitError, match=r"condition.*none.*holds gold"):
         prepare([example], None, FitConfig(conditions=("none",)))
+
+
+def test_the_learning_rate_warms_up_then_stays_or_falls_along_a_cosine() -> None:
+    constant = FitConfig(lr=1e-3, warmup=4, steps=20)
+    assert [learning_rate(constant, s) for s in range(4)] == pytest.approx(
+        [2.5e-4, 5e-4, 7.5e-4, 1e-3]
+    )
+    assert {learning_rate(constant, s) for s in range(4, 20)} == {1e-3}
+    falling = constant.model_copy(update={"decay_to": 0.1})
+    rates = [learning_rate(falling, s) for s in range(20)]
+    assert rates[:4] == pytest.approx([2.5e-4, 5e-4, 7.5e-4, 1e-3])  # the same warm-up
+    assert rates[4] == pytest.approx(1e-3) and rates[19] == pytest.approx(1e-4)
+    assert all(a > b for a, b in itertools.pairwise(rates[4:]))  # falls every step
+    middle = 4 + (19 - 4) / 2  # a cosine is halfway down halfway through
+    assert learning_rate(falling, int(middle)) > 5.5e-4 > learning_rate(falling, int(middle) + 1)
+    assert learning_rate(falling.model_copy(update={"steps": 5}), 4) == pytest.approx(1e-4)
+    with pytest.raises(ValidationError):
+        FitConfig(decay_to=1.5)
+
+
+def test_a_falling_learning_rate_ties_a_checkpoint_to_its_step_count() -> None:
+    from escagent.train.fit import _fingerprint
+
+    train, held = [item(1), item(2)], [item(3)]
+    constant, falling = FitConfig(steps=10), FitConfig(steps=10, decay_to=0.1)
+    more = {"steps": 20, "threads": 1, "checkpoint_every": 3}
+    # a constant rate may be resumed with more steps; a cosine's fall depends on them
+    assert _fingerprint(constant, train, held) == _fingerprint(
+        constant.model_copy(update=more), train, held
+    )
+    assert _fingerprint(falling, train, held) != _fingerprint(
+        falling.model_copy(update=more), train, held
+    )
+    assert _fingerprint(falling, train, held) != _fingerprint(constant, train, held)
