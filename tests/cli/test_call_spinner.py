@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from typing import Any
 
 from rich.console import Console
@@ -51,10 +52,9 @@ def test_spinner_shows_the_call_and_its_tokens_then_erases_its_line() -> None:
     with watching_calls(spinner):
         backend.complete([{"role": "user", "content": "go"}])
         backend.complete([{"role": "user", "content": "go"}])
-    assert lines == [
-        "model call 1: scripted (scripted) 0 s, 3 tokens",
-        "model call 2: scripted (scripted) 0 s, 3 tokens",
-    ]
+    assert len(lines) == 2  # the seconds are whatever the busy machine took
+    for number, line in enumerate(lines, start=1):
+        assert re.fullmatch(rf"model call {number}: scripted \(scripted\) \d+ s, 3 tokens", line)
     drawn = out.getvalue()
     assert "model call 1: scripted (scripted)" in drawn and "3 tokens" in drawn
     assert spinner._live is None  # stopped: transient, the line is erased
@@ -96,8 +96,11 @@ def test_a_call_that_is_not_streamed_says_so_and_keeps_its_count_line() -> None:
     )
     with watching_calls(spinner):
         assert backend.complete([{"role": "user", "content": "go"}]).record.output_tokens == 17
-    assert during == ["model call 1: fake-1 (langchain) 0 s, not streamed"]
+    # the seconds are whatever the (shared, maybe busy) machine took: only their form is checked
+    assert len(during) == 1
+    assert re.fullmatch(r"model call 1: fake-1 \(langchain\) \d+ s, not streamed", during[0])
     drawn = out.getvalue()
-    kept = "model call 1: fake-1 (langchain) 0 s, 17 tokens (not streamed)\n"
-    assert drawn.endswith(kept + "\x1b[?25h")  # the line stays (then the cursor is shown again)
+    kept = r"model call 1: fake-1 \(langchain\) \d+ s, 17 tokens \(not streamed\)\n"
+    # the line stays (then the cursor is shown again)
+    assert re.search(kept + re.escape("\x1b[?25h") + r"\Z", drawn), drawn
     assert "0 tokens" not in drawn
