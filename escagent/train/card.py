@@ -55,6 +55,7 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"{config.get('choice_weight', 1.0)}x, examples weighted by (count of their chosen "
         f"number) ** -{config.get('balance', 0.0)}",
         f"- data conditions trained on: {', '.join(config.get('conditions') or ()) or 'all'}",
+        *_chain_lines(metrics.get("started_from")),
         f"- {metrics['train_examples']} training examples; {metrics['seconds'] / 60:.0f} minutes "
         f"on {config['threads']} threads of the shared 2-core machine",
         "",
@@ -122,4 +123,26 @@ def _decay(config: dict[str, Any]) -> str:
 def _start(config: dict[str, Any]) -> str:
     """Where the LoRA weights started when not from peft's initialisation."""
     start = config.get("init_from")
-    return "" if start is None else f", starting from the adapter `{Path(start).name}` ({start})"
+    return "" if start is None else ", warm-started from another run's adapter (below)"
+
+
+def _chain_lines(start: dict[str, Any] | None) -> list[str]:
+    """How the starting adapter of a warm-started run (``--init-from``) was made, as recorded."""
+    lines: list[str] = []
+    while start:
+        config = start.get("config") or {}
+        if not config:
+            lines.append(f"- started from `{start['adapter']}`, whose run left no records")
+            break
+        minutes = (start.get("seconds") or 0) / 60
+        lines.append(
+            f"- started from `{start.get('adapter')}`, trained for {start.get('steps')} steps of "
+            f"{config.get('batch')} on {start.get('train_examples')} examples (lr "
+            f"{config.get('lr')}{_decay(config)}, chosen number weighted "
+            f"{config.get('choice_weight', 1.0)}x, balance {config.get('balance', 0.0)}, "
+            f"conditions {', '.join(config.get('conditions') or ()) or 'all'}; "
+            f"{minutes:.0f} minutes; held-out choice accuracy at its end "
+            f"{start.get('heldout_choice_accuracy_after')})"
+        )
+        start = start.get("started_from")
+    return lines

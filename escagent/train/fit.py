@@ -136,6 +136,9 @@ class Metrics(BaseModel):
     train_loss_last: float | None
     trainable_parameters: int
     log: list[dict[str, float]] = Field(default_factory=list)
+    #: with ``init_from``: what the run that made the starting adapter recorded (its settings,
+    #: steps, minutes, held-out numbers), so a model card can tell the whole chain
+    started_from: dict[str, Any] | None = None
 
 
 Progress = Callable[[int, int, float | None], None]
@@ -336,6 +339,7 @@ def _train(
         train_loss_last=last,
         trainable_parameters=sum(p.numel() for p in params),
         log=log,
+        started_from=_starting_run(config.init_from),
     )
     (out / "metrics.json").write_text(metrics.model_dump_json(indent=2) + "\n", encoding="utf-8")
     return metrics
@@ -407,6 +411,22 @@ def _load_start(peft_model: Any, folder: Path, config: FitConfig) -> None:
             f"--init-from {folder}: {len(unexpected)} weights fit no LoRA layer of this run "
             f"(e.g. {unexpected[0]})"
         )
+
+
+def _starting_run(folder: str | None) -> dict[str, Any] | None:
+    """The records of the run whose adapter ``folder`` is (its ``metrics.json`` sits in the run
+    folder above ``OUT/adapter``, two above ``OUT/checkpoint/adapter``), or None."""
+    if folder is None:
+        return None
+    start = Path(folder).resolve()
+    for run in (start.parent, start.parent.parent):
+        found = run / "metrics.json"
+        if found.is_file():
+            recorded = json.loads(found.read_text(encoding="utf-8"))
+            keep = ("config", "steps", "seconds", "train_examples", "started_from")
+            held = ("heldout_loss_after", "heldout_choice_accuracy_after", "heldout_by_condition")
+            return {"adapter": str(start), **{k: recorded.get(k) for k in keep + held}}
+    return {"adapter": str(start)}
 
 
 def _adapter_digest(folder: str) -> str:

@@ -13,6 +13,7 @@ from typing import Any
 import pytest
 
 from escagent.backends.base import ChatMessage
+from escagent.train.card import card_text
 from escagent.train.data import collect
 from escagent.train.decide import choose
 from escagent.train.examples import FitError, encode
@@ -124,6 +125,15 @@ def test_a_run_starts_from_another_runs_adapter(
     # evaluated before its first step, the warm run is where the other run ended
     assert metrics.heldout_loss_before == pytest.approx(ended, rel=1e-4)
     assert metrics.config["init_from"] == str(start)
+    # the starting adapter's folder holds no records: the model card says so
+    assert metrics.started_from == {"adapter": str(start.resolve())}
+    shutil.copy(out / "metrics.json", tmp_path / "metrics.json")  # now start/.. is a run folder
+    chained = fit(toy_examples, tmp_path / "chained", warm, model=model, tokenizer=tokenizer)
+    assert chained.started_from is not None and chained.started_from["steps"] >= 1
+    assert chained.started_from["config"]["choice_weight"] == 4.0
+    card = card_text(chained.model_dump(mode="json"))
+    assert "warm-started from another run's adapter" in card
+    assert f"started from `{start.resolve()}`, trained for" in card
     with pytest.raises(FitError, match="same --rank"):
         fit(toy_examples, tmp_path / "r4", warm.model_copy(update={"rank": 4}), model=model,
             tokenizer=tokenizer)  # fmt: skip
