@@ -142,7 +142,11 @@ def _chain_lines(start: dict[str, Any] | None) -> list[str]:
             f"{config.get('choice_weight', 1.0)}x, balance {config.get('balance', 0.0)}, "
             f"conditions {', '.join(config.get('conditions') or ()) or 'all'}; "
             f"{minutes:.0f} minutes; held-out choice accuracy at its end "
-            f"{start.get('heldout_choice_accuracy_after')})"
+            f"{_fraction(start.get('heldout_choice_accuracy_after'))})"
         )
         start = start.get("started_from")
     return lines
+
+
+def _fraction(value: Any) -> str:
+    return f"{value:.3f}" if isinstance(value, int | float) else "n/a"
