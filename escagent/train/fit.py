@@ -255,7 +255,7 @@ def _train(
     fingerprint = _fingerprint(config, train, heldout)
     step, log, before = 0, [], None
     state_file = checkpoint / "state.pt"
-    if config.init_from is not None:  # a checkpoint below, if any, overrides it
+    if config.init_from is not None and not state_file.is_file():  # a resume loads its own
         _load_start(peft_model, Path(config.init_from), config)
     if state_file.is_file():
         state = torch.load(state_file, weights_only=False)
