@@ -244,8 +244,7 @@ def _train(
 
     model = peft_model.base_model.model
     stack = Stack(peft_model.base_model.model, config.top_layers)
-    tag = hashlib.sha256(f"{model.config.to_json_string()}:{stack.split}".encode()).hexdigest()
-    cache = LowerCache(out / "lower", stack, tag[:12])
+    cache = LowerCache(out / "lower", stack, model.config.to_json_string())
     digits, ends = digit_ids(tokenizer), end_ids(tokenizer)
     params = [p for p in peft_model.parameters() if p.requires_grad]
     optimiser = torch.optim.AdamW(params, lr=config.lr, weight_decay=0.0)

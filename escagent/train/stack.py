@@ -8,6 +8,7 @@ once and kept on disk (:class:`LowerCache`); a training step runs only the top l
 
 from __future__ import annotations
 
+import hashlib
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -69,6 +70,16 @@ class Stack:
             hidden = self.text.embed_tokens(torch.tensor([ids]))
             return self._run(hidden, None, 0, self.split)
 
+    def lower_from(self, hidden: Any, start: int) -> Any:
+        """The frozen layers' output, ``[1, T, H]``, from the output ``[1, T, H]`` of the first
+        ``start`` layers (a deeper run's cache): only layers ``start`` to the split are run."""
+        import torch
+
+        if not 0 < start <= self.split:
+            raise ValueError(f"start must be 1..{self.split}, got {start}")
+        with torch.no_grad():
+            return self._run(hidden, None, start, self.split)
+
     def top_logits(self, hidden: Any, mask: Any, positions: Any) -> Any:
         """Logits at ``positions`` (``[N, 2]`` batch/position pairs) after the top layers."""
         out = self.text.norm(self._run(hidden, mask, self.split, self.layers))
@@ -82,26 +93,55 @@ class Stack:
         return logits
 
 
+def lower_tag(model_config: str, split: int) -> str:
+    """The name prefix of cached outputs of the first ``split`` layers of the model whose
+    config (JSON text) is ``model_config``."""
+    return hashlib.sha256(f"{model_config}:{split}".encode()).hexdigest()[:12]
+
+
 class LowerCache:
     """The frozen layers' outputs, one file per example (``OUT/lower``), so a resumed run and
-    every epoch after the first skip them."""
+    every epoch after the first skip them.
 
-    def __init__(self, folder: Path, stack: Stack, tag: str) -> None:
+    A run with fewer adapted layers (a higher split) starts from the cached outputs of a run
+    with more (a lower split) when the folder holds them, e.g. hard-linked in with ``cp -al
+    OTHER/lower OUT/lower``: only the layers between the two splits are run, a few of the 18
+    instead of all below the split. The result is the same computation, layer by layer."""
+
+    def __init__(self, folder: Path, stack: Stack, model_config: str) -> None:
         self.folder = folder
         self.stack = stack
-        self.tag = tag
+        self.tag = lower_tag(model_config, stack.split)
+        # deepest first: the fewest layers to run
+        self.below = [(s, lower_tag(model_config, s)) for s in range(stack.split - 1, 0, -1)]
         folder.mkdir(parents=True, exist_ok=True)
+
+    def _load(self, path: Path) -> Any:
+        import torch
+
+        if not path.is_file():
+            return None
+        try:
+            return torch.load(path, weights_only=True)
+        except (OSError, RuntimeError, EOFError):
+            path.unlink(missing_ok=True)  # a file cut by a kill: compute it again
+            return None
 
     def get(self, item: Encoded) -> Any:
         import torch
 
-        path = self.folder / f"{self.tag}-{item.key()}.pt"
-        if path.is_file():
-            try:
-                return torch.load(path, weights_only=True)
-            except (OSError, RuntimeError, EOFError):
-                path.unlink(missing_ok=True)  # a file cut by a kill: compute it again
-        hidden = self.stack.lower(item.prompt + item.reply[:-1])[0]
+        key = item.key()
+        path = self.folder / f"{self.tag}-{key}.pt"
+        hidden = self._load(path)
+        if hidden is not None:
+            return hidden
+        for split, tag in self.below:
+            deeper = self._load(self.folder / f"{tag}-{key}.pt")
+            if deeper is not None:
+                hidden = self.stack.lower_from(deeper.unsqueeze(0), split)[0]
+                break
+        else:
+            hidden = self.stack.lower(item.prompt + item.reply[:-1])[0]
         partial = path.with_suffix(".part")
         torch.save(hidden, partial)
         partial.replace(path)
