@@ -1,0 +1,133 @@
+"""Is the advised option readable from the frozen layers' output? A linear probe on a run's cache.
+
+A ``train fit`` run keeps the frozen layers' output of every example it trained on
+(``RUN/lower``). This script fits a multinomial logistic regression (full batch, AdamW) from the
+hidden state at the position that writes the chosen number's first digit to (a) the option the
+prompt's ``[Safe experiment]`` section names and (b) the expert's choice, on the run's training
+examples, and scores it on the run's held-out examples (other levels). A probe well above
+"always 1" says the information the choice needs is already in the frozen layers' output at that
+position, so what the adapter must learn is a readout, not a search of the prompt.
+
+    nice -n 10 .venv/bin/python benchmarks/advice_probe.py --data data/d8.jsonl --run runs/advice
+    # a cache of another split in the same folder (e.g. extended by a --top-layers 1 run):
+    nice -n 10 .venv/bin/python benchmarks/advice_probe.py --data data/d8.jsonl --run runs/top1 \
+        --split 17
+
+Examples whose cache file is missing (a run that stopped before visiting them) are left out and
+counted. Needs the ``train`` extra.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+
+def _features(items: list[Any], folder: Path, tag: str) -> tuple[Any, list[int], list[int], int]:
+    import torch
+
+    rows, advised, chosen, missing = [], [], [], 0
+    for item in items:
+        path = folder / f"{tag}-{item.key()}.pt"
+        if not path.is_file():
+            missing += 1
+            continue
+        hidden = torch.load(path, weights_only=True)
+        rows.append(hidden[len(item.prompt) + item.choice_at - 1])
+        advised.append(item.advised or 0)  # 0: the advice names no option
+        chosen.append(item.choice)
+    if not rows:
+        raise SystemExit(
+            f"no cached example under {folder} with tag {tag}: wrong --run or --split?"
+        )
+    return torch.stack(rows), advised, chosen, missing
+
+
+def _probe(
+    train: Any, y_train: list[int], held: Any, y_held: list[int], seed: int
+) -> tuple[float, float]:
+    import torch
+
+    torch.manual_seed(seed)
+    classes = max(y_train + y_held) + 1
+    mean, scale = train.mean(0), train.std(0) + 1e-6
+    x_train, x_held = (train - mean) / scale, (held - mean) / scale
+    target = torch.tensor(y_train)
+    layer = torch.nn.Linear(train.shape[1], classes)
+    optimiser = torch.optim.AdamW(layer.parameters(), lr=1e-2, weight_decay=1e-2)
+    for _ in range(300):
+        optimiser.zero_grad()
+        torch.nn.functional.cross_entropy(layer(x_train), target).backward()
+        optimiser.step()
+    with torch.no_grad():
+        fit_rate = (layer(x_train).argmax(1) == target).float().mean().item()
+        held_rate = (layer(x_held).argmax(1) == torch.tensor(y_held)).float().mean().item()
+    return fit_rate, held_rate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--data", required=True, help="the run's training data (JSONL)")
+    parser.add_argument(
+        "--run", required=True, help="a train fit output folder (metrics.json, lower/)"
+    )
+    parser.add_argument(
+        "--split", type=int, help="layers below the probed output (default: the run's)"
+    )
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--out", "-o", default="", help="also write the numbers as JSON")
+    args = parser.parse_args()
+
+    import torch
+
+    from escagent.train.base_model import load_base
+    from escagent.train.data import read_data
+    from escagent.train.fit import FitConfig, prepare
+    from escagent.train.stack import lower_tag
+
+    torch.set_num_threads(args.threads)
+    run = Path(args.run)
+    config = FitConfig(**json.loads((run / "metrics.json").read_text(encoding="utf-8"))["config"])
+    model, tokenizer = load_base()
+    split = args.split or model.config.num_hidden_layers - config.top_layers
+    _, examples = read_data(Path(args.data))
+    train, held, _ = prepare(examples, tokenizer, config)
+    tag = lower_tag(model.config.to_json_string(), split)
+    x_train, advised_train, chosen_train, missing_train = _features(train, run / "lower", tag)
+    x_held, advised_held, chosen_held, missing_held = _features(held, run / "lower", tag)
+    n = len(advised_held)
+    report: dict[str, Any] = {
+        "run": str(run),
+        "split": split,
+        "train_examples": len(advised_train),
+        "heldout_examples": n,
+        "missing": {"train": missing_train, "heldout": missing_held},
+        "heldout_always_1": sum(c == 1 for c in chosen_held) / n,
+        "heldout_follow_advice": sum(
+            c == (a or 1) for c, a in zip(chosen_held, advised_held, strict=True)
+        )
+        / n,
+    }
+    print(
+        f"the output of the first {split} layers; {len(advised_train)} training and {n} held-out "
+        f"decisions ({missing_train} + {missing_held} not cached, left out)"
+    )
+    always, follow = report["heldout_always_1"], report["heldout_follow_advice"]
+    print(f"held out: always option 1 {always:.3f}, copying the advice {follow:.3f}")
+    print("| probe target | training fit | held-out accuracy |")
+    print("| --- | --- | --- |")
+    for name, y_train, y_held in (
+        ("the advised option", advised_train, advised_held),
+        ("the expert's choice", chosen_train, chosen_held),
+    ):
+        fit_rate, held_rate = _probe(x_train, y_train, x_held, y_held, config.seed)
+        report[name] = {"train": fit_rate, "heldout": held_rate}
+        print(f"| {name} | {fit_rate:.3f} | {held_rate:.3f} |")
+    if args.out:
+        Path(args.out).write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
