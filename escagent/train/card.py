@@ -76,12 +76,26 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"{num(metrics.get('heldout_picks_one_after'), 2)} |",
         "",
         *_baseline_lines(metrics.get("heldout_baselines") or {}),
+        *_train_sample_lines(metrics.get("train_sample") or {}),
         f"Last training-batch loss: {num(metrics['train_loss_last'])}. These are imitation",
         "numbers on a handful of held-out decisions, not task success: the closed-loop",
         "measurement is `benchmarks/trained_planner.py`.",
         "",
     ]
     return "\n".join(lines)
+
+
+def _train_sample_lines(sample: dict[str, float]) -> list[str]:
+    """The same accuracy on some of the run's own training decisions (under-fitting or not)."""
+    if not sample:
+        return []
+    return [
+        f"On {sample['decisions']:.0f} of its own training decisions after training: choice "
+        f"accuracy {sample['choice_accuracy']:.2f} (always option 1 {sample['always_1']:.2f}, "
+        f"copying the advice {sample['follow_advice']:.2f}), reply-token loss "
+        f"{sample['loss']:.3f}.",
+        "",
+    ]
 
 
 def _baseline_lines(base: dict[str, float]) -> list[str]:

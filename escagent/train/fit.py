@@ -53,7 +53,15 @@ from .examples import (
     schedule,
     split_levels,
 )
-from .stack import LowerCache, Stack, baselines, batch_loss, condition_baselines, evaluate
+from .stack import (
+    Eval,
+    LowerCache,
+    Stack,
+    baselines,
+    batch_loss,
+    condition_baselines,
+    evaluate,
+)
 
 #: Every projection of a Gemma decoder layer (what llama.cpp's LoRA format can hold).
 ALL_PROJECTIONS = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj")
@@ -133,6 +141,10 @@ class Metrics(BaseModel):
     heldout_baselines: dict[str, float] = Field(default_factory=dict)
     #: per data condition: the baselines and the model's accuracy before and after training
     heldout_by_condition: dict[str, dict[str, float]] = Field(default_factory=dict)
+    #: the same numbers on a sample of the run's own training decisions (as many as the held-out
+    #: ones), after training: a model that misses these too is under-fitting, not failing to
+    #: generalise
+    train_sample: dict[str, float] = Field(default_factory=dict)
     train_loss_last: float | None
     trainable_parameters: int
     log: list[dict[str, float]] = Field(default_factory=list)
@@ -316,6 +328,8 @@ def _train(
     peft_model.eval()
     done = evaluate(stack, cache, heldout, digits, ends, config.batch)
     after = done.model_dump() if done is not None else {}
+    sample = random.Random(config.seed + 2).sample(train, min(len(train), len(heldout)))
+    seen = evaluate(stack, cache, sample, digits, ends, config.batch)
     final = out / "adapter"
     peft_model.save_pretrained(str(final))
     _name_base(final)
@@ -335,6 +349,7 @@ def _train(
         heldout_picks_one_after=after.get("picks_one"),
         heldout_baselines=baselines(heldout, train),
         heldout_by_condition=_by_condition(heldout, train, before, after),
+        train_sample=_train_sample(sample, train, seen),
         train_loss_last=last,
         trainable_parameters=sum(p.numel() for p in params),
         log=log,
@@ -356,6 +371,24 @@ def _by_condition(
         for condition, accuracy in result.get("accuracy_by_condition", {}).items():
             table[condition][f"choice_accuracy_{when}"] = accuracy
     return table
+
+
+def _train_sample(
+    sample: Sequence[Encoded], train: Sequence[Encoded], result: Eval | None
+) -> dict[str, float]:
+    """The model's numbers on a sample of its training decisions, beside what always option 1
+    and copying the advice score on it."""
+    if result is None:
+        return {}
+    rates = baselines(sample, train)
+    return {
+        "decisions": float(len(sample)),
+        "loss": result.loss,
+        "choice_accuracy": result.choice_accuracy,
+        "picks_one": result.picks_one,
+        "always_1": rates["always_1"],
+        "follow_advice": rates["follow_advice"],
+    }
 
 
 def learning_rate(config: FitConfig, step: int) -> float:

@@ -70,6 +70,10 @@ def test_one_step_writes_a_peft_adapter_and_metrics(toy_run) -> None:
     gold = metrics.heldout_by_condition["gold"]
     assert gold["decisions"] == 1
     assert gold["choice_accuracy_after"] == metrics.heldout_choice_accuracy_after
+    seen = metrics.train_sample  # the one training decision, scored after the step
+    assert seen["decisions"] == 1 and seen["choice_accuracy"] in (0.0, 1.0)
+    assert math.isfinite(seen["loss"]) and seen["always_1"] in (0.0, 1.0)
+    assert saved["train_sample"] == seen
 
 
 def test_encoded_discovery_decisions_know_the_advised_option(gemma_base) -> None:
@@ -171,6 +175,9 @@ def test_ship_copies_the_adapter_with_a_model_card(toy_run, tmp_path: Path) -> N
     card = (folder / "README.md").read_text()
     assert "never trained on" in card and "train-split" in card
     assert all(level in card for level in metrics.heldout_levels)
+    seen = metrics.train_sample
+    accuracy = f"choice accuracy {seen['choice_accuracy']:.2f}"
+    assert f"On 1 of its own training decisions after training: {accuracy}" in card
     with pytest.raises(FileNotFoundError, match=r"metrics\.json"):
         ship(tmp_path / "nothing", tmp_path / "x")
 
