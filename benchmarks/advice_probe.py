@@ -25,24 +25,32 @@ from pathlib import Path
 from typing import Any
 
 
-def _features(items: list[Any], folder: Path, tag: str) -> tuple[Any, list[int], list[int], int]:
+def _features(items: list[Any], folder: Path, tag: str) -> tuple[Any, list[Any], int]:
+    """(hidden states at the chosen number's position, the items they belong to, how many
+    items have no cache file)."""
     import torch
 
-    rows, advised, chosen, missing = [], [], [], 0
+    from escagent.train.stack import lower_file
+
+    rows, kept, missing = [], [], 0
     for item in items:
-        path = folder / f"{tag}-{item.key()}.pt"
+        path = lower_file(folder, tag, item.key())
         if not path.is_file():
             missing += 1
             continue
         hidden = torch.load(path, weights_only=True)
         rows.append(hidden[len(item.prompt) + item.choice_at - 1])
-        advised.append(item.advised or 0)  # 0: the advice names no option
-        chosen.append(item.choice)
+        kept.append(item)
     if not rows:
         raise SystemExit(
             f"no cached example under {folder} with tag {tag}: wrong --run or --split?"
         )
-    return torch.stack(rows), advised, chosen, missing
+    return torch.stack(rows), kept, missing
+
+
+def _labels(items: list[Any]) -> tuple[list[int], list[int]]:
+    """(the advised option, 0 where the advice names none; the expert's choice) per item."""
+    return [item.advised or 0 for item in items], [item.choice for item in items]
 
 
 def _probe(
@@ -85,7 +93,7 @@ def main() -> None:
     from escagent.train.base_model import load_base
     from escagent.train.data import read_data
     from escagent.train.fit import FitConfig, prepare
-    from escagent.train.stack import lower_tag
+    from escagent.train.stack import baselines, lower_tag
 
     torch.set_num_threads(args.threads)
     run = Path(args.run)
@@ -95,23 +103,23 @@ def main() -> None:
     _, examples = read_data(Path(args.data))
     train, held, _ = prepare(examples, tokenizer, config)
     tag = lower_tag(model.config.to_json_string(), split)
-    x_train, advised_train, chosen_train, missing_train = _features(train, run / "lower", tag)
-    x_held, advised_held, chosen_held, missing_held = _features(held, run / "lower", tag)
-    n = len(advised_held)
+    x_train, kept_train, missing_train = _features(train, run / "lower", tag)
+    x_held, kept_held, missing_held = _features(held, run / "lower", tag)
+    advised_train, chosen_train = _labels(kept_train)
+    advised_held, chosen_held = _labels(kept_held)
+    n = len(kept_held)
+    rates = baselines(kept_held, kept_train)
     report: dict[str, Any] = {
         "run": str(run),
         "split": split,
-        "train_examples": len(advised_train),
+        "train_examples": len(kept_train),
         "heldout_examples": n,
         "missing": {"train": missing_train, "heldout": missing_held},
-        "heldout_always_1": sum(c == 1 for c in chosen_held) / n,
-        "heldout_follow_advice": sum(
-            c == (a or 1) for c, a in zip(chosen_held, advised_held, strict=True)
-        )
-        / n,
+        "heldout_always_1": rates["always_1"],
+        "heldout_follow_advice": rates["follow_advice"],
     }
     print(
-        f"the output of the first {split} layers; {len(advised_train)} training and {n} held-out "
+        f"the output of the first {split} layers; {len(kept_train)} training and {n} held-out "
         f"decisions ({missing_train} + {missing_held} not cached, left out)"
     )
     always, follow = report["heldout_always_1"], report["heldout_follow_advice"]

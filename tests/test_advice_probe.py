@@ -54,10 +54,12 @@ def test_examples_without_a_cache_file_are_left_out_and_counted(
     torch = pytest.importorskip("torch")
     kept = _Item("a", [5, 6, 7], 2, 3, 3)
     torch.save(torch.arange(24, dtype=torch.float32).reshape(6, 4), tmp_path / "tag-a.pt")
-    rows, advised, chosen, missing = advice_probe._features(
+    rows, items, missing = advice_probe._features(
         [kept, _Item("b", [1], 1, None, 1)], tmp_path, "tag"
     )
-    assert missing == 1 and advised == [3] and chosen == [3]
+    assert missing == 1 and items == [kept]
+    assert advice_probe._labels(items) == ([3], [3])
+    assert advice_probe._labels([_Item("c", [1], 1, None, 2)]) == ([0], [2])  # no advice: 0
     # the hidden state at the position that writes the chosen number's first digit
     assert rows[0].tolist() == [16.0, 17.0, 18.0, 19.0]
     with pytest.raises(SystemExit, match="no cached example"):

@@ -99,6 +99,11 @@ def lower_tag(model_config: str, split: int) -> str:
     return hashlib.sha256(f"{model_config}:{split}".encode()).hexdigest()[:12]
 
 
+def lower_file(folder: Path, tag: str, key: str) -> Path:
+    """Where the cached output (tag :func:`lower_tag`) of the example ``key`` is kept."""
+    return folder / f"{tag}-{key}.pt"
+
+
 class LowerCache:
     """The frozen layers' outputs, one file per example (``OUT/lower``), so a resumed run and
     every epoch after the first skip them.
@@ -131,12 +136,12 @@ class LowerCache:
         import torch
 
         key = item.key()
-        path = self.folder / f"{self.tag}-{key}.pt"
+        path = lower_file(self.folder, self.tag, key)
         hidden = self._load(path)
         if hidden is not None:
             return hidden
         for split, tag in self.below:
-            deeper = self._load(self.folder / f"{tag}-{key}.pt")
+            deeper = self._load(lower_file(self.folder, tag, key))
             if deeper is not None:
                 hidden = self.stack.lower_from(deeper.unsqueeze(0), split)[0]
                 break

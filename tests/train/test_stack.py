@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from escagent.train.examples import encode
+from escagent.train.examples import Encoded, encode
 from escagent.train.stack import LowerCache, Stack, lower_tag
 from escagent.types import TrainExample
 
@@ -34,14 +34,19 @@ def _example() -> TrainExample:
     )
 
 
+@pytest.fixture
+def toy(gemma_base: Any) -> tuple[Any, Encoded, str]:
+    """(model, the encoded toy example, the model's config text)."""
+    model, tokenizer = gemma_base
+    return model, encode(_example(), tokenizer), model.config.to_json_string()
+
+
 def test_a_deeper_cache_is_extended_by_the_layers_between(
-    gemma_base: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    toy: tuple[Any, Encoded, str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import torch
 
-    model, tokenizer = gemma_base
-    item = encode(_example(), tokenizer)
-    config = model.config.to_json_string()
+    model, item, config = toy
     ids = item.prompt + item.reply[:-1]
     deep = Stack(model, top_layers=3)  # the first 15 layers cached
     LowerCache(tmp_path, deep, config).get(item)
@@ -63,13 +68,11 @@ def test_a_deeper_cache_is_extended_by_the_layers_between(
 
 
 def test_a_cache_of_another_model_is_never_extended(
-    gemma_base: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    toy: tuple[Any, Encoded, str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import torch
 
-    model, tokenizer = gemma_base
-    item = encode(_example(), tokenizer)
-    config = model.config.to_json_string()
+    model, item, config = toy
     LowerCache(tmp_path, Stack(model, top_layers=2), config).get(item)  # 16 layers cached
     high = Stack(model, top_layers=1)
     full = high.lower(item.prompt + item.reply[:-1])
