@@ -81,9 +81,72 @@ class Stack:
             return self._run(hidden, None, start, self.split)
 
     def top_logits(self, hidden: Any, mask: Any, positions: Any) -> Any:
-        """Logits at ``positions`` (``[N, 2]`` batch/position pairs) after the top layers."""
+        """Logits at ``positions`` (``[N, 2]`` batch/position pairs) after the top layers.
+
+        The last layer runs at the asked positions only (:meth:`layer_at`): nothing above it
+        reads its other outputs, and its keys and values, the one part every position feeds,
+        are cheap. The same numbers as :meth:`top_logits_full`, without the last layer's
+        feed-forward over the whole prompt (most of a top-1 step's cost on long prompts)."""
+        import torch
+
+        last = self.layers - 1
+        if self.split < last:
+            hidden = self._run(hidden, mask, self.split, last)
+        lengths = mask.sum(dim=1) if mask is not None else [hidden.shape[1]] * hidden.shape[0]
+        pieces, order = [], []
+        for b in sorted({int(x) for x in positions[:, 0]}):
+            rows = (positions[:, 0] == b).nonzero().squeeze(1)
+            length = int(lengths[b])
+            pieces.append(self.layer_at(last, hidden[b, :length], positions[rows, 1]))
+            order.append(rows)
+        picked = torch.cat(pieces)[torch.argsort(torch.cat(order))]
+        return self._head(self.text.norm(picked))
+
+    def top_logits_full(self, hidden: Any, mask: Any, positions: Any) -> Any:
+        """:meth:`top_logits` computed the plain way, every position through every top layer
+        (the reference the fast path is tested and benchmarked against)."""
         out = self.text.norm(self._run(hidden, mask, self.split, self.layers))
-        picked = out[positions[:, 0], positions[:, 1]]
+        return self._head(out[positions[:, 0], positions[:, 1]])
+
+    def layer_at(self, index: int, hidden: Any, at: Any) -> Any:
+        """Decoder layer ``index``'s output ``[R, H]`` at the positions ``at`` (``[R]``) of one
+        sequence whose input is ``hidden`` ``[T, H]``: keys and values at every position,
+        queries, attention, the feed-forward and both residuals at ``at`` only. Gemma 3's layer
+        written out (pre- and post-norms around each branch, per-head query and key norms,
+        rotary positions, a causal and, on local layers, sliding-window mask)."""
+        import torch
+        from transformers.models.gemma3.modeling_gemma3 import apply_rotary_pos_emb
+
+        layer = self.text.layers[index]
+        attn = layer.self_attn
+        kind = self.config.layer_types[index]
+        length, width = hidden.shape[0], attn.head_dim
+        cos, sin = self.text.rotary_emb(hidden.unsqueeze(0), torch.arange(length)[None], kind)
+        x = layer.input_layernorm(hidden)
+        keys = attn.k_norm(attn.k_proj(x).view(1, length, -1, width).transpose(1, 2))
+        values = attn.v_proj(x).view(1, length, -1, width).transpose(1, 2)
+        queries = attn.q_norm(attn.q_proj(x[at]).view(1, len(at), -1, width).transpose(1, 2))
+        keys = apply_rotary_pos_emb(keys, keys, cos, sin)[0]
+        queries = apply_rotary_pos_emb(queries, queries, cos[:, at], sin[:, at])[0]
+        groups = attn.num_key_value_groups  # each key/value head serves this many query heads
+        keys = keys.repeat_interleave(groups, dim=1)
+        values = values.repeat_interleave(groups, dim=1)
+        scores = torch.matmul(queries, keys.transpose(2, 3)) * attn.scaling
+        cap = attn.attn_logit_softcapping
+        if cap:
+            scores = torch.tanh(scores / cap) * cap
+        seen = torch.arange(length)[None, :] <= at[:, None]
+        if kind == "sliding_attention":
+            seen &= torch.arange(length)[None, :] > at[:, None] - self.config.sliding_window
+        scores = scores.masked_fill(~seen, torch.finfo(scores.dtype).min)
+        weights = torch.softmax(scores, dim=-1, dtype=torch.float32).to(queries.dtype)
+        mixed = torch.matmul(weights, values).transpose(1, 2).reshape(len(at), -1)
+        out = hidden[at] + layer.post_attention_layernorm(attn.o_proj(mixed))
+        fed = layer.post_feedforward_layernorm(layer.mlp(layer.pre_feedforward_layernorm(out)))
+        return out + fed
+
+    def _head(self, picked: Any) -> Any:
+        """The vocabulary logits of final-norm hidden states ``[N, H]``."""
         logits = self.causal.lm_head(picked)
         cap = getattr(self.config, "final_logit_softcapping", None)
         if cap:

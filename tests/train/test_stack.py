@@ -92,3 +92,89 @@ def test_lower_from_refuses_a_start_above_the_split(gemma_base: Any) -> None:
     model, _ = gemma_base
     with pytest.raises(ValueError, match="start must be"):
         Stack(model, top_layers=4).lower_from(None, 15)
+
+
+def _with_random_lora(model: Any, top_layers: int) -> Any:
+    """The model with a LoRA on every projection of its top layers whose B is not zero (peft
+    starts B at zero, which would hide an adapter the fast path forgot)."""
+    import torch
+    from peft import LoraConfig, get_peft_model
+
+    from escagent.train.fit import ALL_PROJECTIONS
+
+    layers = model.config.num_hidden_layers
+    config = LoraConfig(
+        r=4,
+        lora_alpha=8,
+        target_modules=list(ALL_PROJECTIONS),
+        layers_to_transform=list(range(layers - top_layers, layers)),
+    )
+    peft_model = get_peft_model(model, config)
+    generator = torch.Generator().manual_seed(0)
+    with torch.no_grad():
+        for name, param in peft_model.named_parameters():
+            if "lora_B" in name:
+                param.copy_(torch.randn(param.shape, generator=generator) * 0.02)
+    return peft_model
+
+
+@pytest.mark.parametrize("top_layers", [1, 2])
+def test_the_last_layer_at_the_reply_only_equals_the_full_pass(
+    toy: tuple[Any, Encoded, str], top_layers: int
+) -> None:
+    """Logits and LoRA gradients of the fast path equal those of every position through every
+    top layer, on a right-padded batch of two sequences of different lengths."""
+    import torch
+
+    model, item, _ = toy
+    peft_model = _with_random_lora(model, top_layers)
+    try:
+        stack = Stack(peft_model.base_model.model, top_layers)
+        ids = item.prompt + item.reply[:-1]
+        long, short = stack.lower(ids)[0], stack.lower(ids[:-5])[0]
+        batch = torch.zeros(2, long.shape[0], long.shape[1])
+        batch[0], batch[1, : short.shape[0]] = long, short
+        mask = torch.zeros(2, long.shape[0], dtype=torch.long)
+        mask[0], mask[1, : short.shape[0]] = 1, 1
+        end = short.shape[0]
+        pairs = torch.tensor([[1, end - 3], [0, 4], [1, end - 1], [0, long.shape[0] - 1], [0, 5]])
+        params = [p for p in peft_model.parameters() if p.requires_grad]
+
+        def run(method: Any) -> tuple[Any, list[Any]]:
+            logits = method(batch, mask, pairs)
+            grads = torch.autograd.grad(logits[:, :50].square().sum(), params)
+            return logits.detach(), list(grads)
+
+        fast, fast_grads = run(stack.top_logits)
+        full, full_grads = run(stack.top_logits_full)
+        assert fast.shape == full.shape == (5, model.config.vocab_size)
+        assert torch.allclose(fast, full, atol=2e-3, rtol=1e-4), (fast - full).abs().max()
+        for a, b in zip(fast_grads, full_grads, strict=True):
+            assert torch.allclose(a, b, atol=1e-3, rtol=2e-3), (a - b).abs().max()
+    finally:
+        peft_model.unload()
+
+
+def test_a_sliding_window_layer_at_a_few_positions_equals_the_layer(gemma_base: Any) -> None:
+    """On a sequence longer than the local layers' window, where the window cuts keys off."""
+    import torch
+    from transformers.masking_utils import create_sliding_window_causal_mask
+
+    model, _ = gemma_base
+    stack = Stack(model, top_layers=1)
+    config = model.config
+    index = config.layer_types.index("sliding_attention")
+    length = config.sliding_window + 40
+    hidden = torch.randn(1, length, config.hidden_size, generator=torch.Generator().manual_seed(1))
+    positions = torch.arange(length)[None]
+    mask = create_sliding_window_causal_mask(
+        config=config, inputs_embeds=hidden, attention_mask=None, cache=None, position_ids=positions
+    )
+    rotary = model.model.rotary_emb(hidden, positions, "sliding_attention")
+    with torch.no_grad():
+        whole = model.model.layers[index](
+            hidden, attention_mask=mask, position_embeddings=rotary, position_ids=positions
+        )[0]
+        at = torch.tensor([3, config.sliding_window - 1, config.sliding_window + 5, length - 1])
+        some = stack.layer_at(index, hidden[0], at)
+    assert torch.allclose(some, whole[at], atol=1e-3, rtol=1e-4), (some - whole[at]).abs().max()
