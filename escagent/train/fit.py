@@ -13,7 +13,9 @@ through all 18 layers took 40-50 s on one thread):
   for an example never changes: it is computed once, without gradients, and kept on disk
   (:class:`LowerCache`); a step runs only the top layers forward and backward.
 * The 262k-vocabulary head is applied at the reply positions only (the decoder body's hidden
-  states are sliced first), never to the prompt.
+  states are sliced first), never to the prompt, and so is the last layer, but for its keys and
+  values (:meth:`Stack.top_logits`): on long prompts its feed-forward over every position was
+  most of a one-layer step.
 * Examples are batched by length (little padding), and only ``max_tokens`` long prompts at most.
 
 Held-out loss and choice accuracy are measured on the examples of held-out *levels* (a fraction of
