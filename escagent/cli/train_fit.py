@@ -22,7 +22,13 @@ def fit(
     data_file: Path = typer.Option(..., "--data", "-d", help="A file of escagent train data."),
     out: Path = typer.Option(..., "--out", "-o", help="Run folder (resumed if it holds one)."),
     steps: int = typer.Option(60, "--steps", min=1, help="Optimiser steps."),
-    batch: int = typer.Option(2, "--batch", min=1, help="Examples per step (by length)."),
+    batch: int = typer.Option(2, "--batch", min=1, help="Examples per step."),
+    grouping: str = typer.Option(
+        "length",
+        "--grouping",
+        help="How examples share a step: length (similar lengths, least padding) or mixed (a "
+        "fresh shuffle each epoch, so one episode's alike decisions do not fill a batch).",
+    ),
     rank: int = typer.Option(8, "--rank", min=1, help="LoRA rank."),
     alpha: int = typer.Option(16, "--alpha", min=1, help="LoRA alpha."),
     top_layers: int = typer.Option(4, "--top-layers", min=1, help="Top layers with LoRA."),
@@ -91,6 +97,7 @@ def fit(
             top_layers=top_layers,
             steps=steps,
             batch=batch,
+            grouping=grouping,  # type: ignore[arg-type]  # checked by FitConfig
             lr=lr,
             warmup=warmup,
             decay_to=decay_to,

@@ -121,6 +121,31 @@ def schedule(groups: int, steps: int, seed: int) -> list[int]:
     return out[:steps]
 
 
+def step_batches(
+    items: Sequence[Encoded], size: int, steps: int, seed: int, grouping: str = "length"
+) -> list[list[int]]:
+    """The indices of ``items`` trained at each of ``steps`` steps, every item once per epoch
+    (so step ``s`` trains the same examples in a resumed run).
+
+    ``length``: fixed groups of similar length (:func:`batches`), their order shuffled each
+    epoch; little padding, but neighbouring decisions of one episode, alike in length and
+    prompt, share a batch. ``mixed``: each epoch a fresh shuffle of all items cut into groups,
+    so a batch mixes episodes; padding only costs where layers below the last are adapted."""
+    if grouping == "length":
+        groups = batches(items, size)
+        return [groups[g] for g in schedule(len(groups), steps, seed)]
+    if grouping != "mixed":
+        raise FitError(f"unknown grouping {grouping!r}: length or mixed")
+    out: list[list[int]] = []
+    epoch = 0
+    while len(out) < steps:
+        order = list(range(len(items)))
+        random.Random(f"{seed}:mixed:{epoch}").shuffle(order)
+        out.extend(order[k : k + size] for k in range(0, len(order), size))
+        epoch += 1
+    return out[:steps]
+
+
 def digit_ids(tokenizer: Any) -> dict[str, int]:
     """Token id of each digit (Gemma's tokenizer splits numbers into digits)."""
     out = {}

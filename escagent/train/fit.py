@@ -38,7 +38,7 @@ import random
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -47,13 +47,12 @@ from escagent.types import TrainExample
 from .examples import (
     Encoded,
     FitError,
-    batches,
     choice_weights,
     digit_ids,
     encode,
     end_ids,
-    schedule,
     split_levels,
+    step_batches,
 )
 from .stack import (
     Eval,
@@ -79,7 +78,13 @@ class FitConfig(BaseModel):
     top_layers: int = Field(4, ge=1, description="decoder layers (from the top) with LoRA.")
     targets: tuple[str, ...] = ALL_PROJECTIONS
     steps: int = Field(60, ge=1, description="optimiser steps.")
-    batch: int = Field(2, ge=1, description="examples per step (grouped by length).")
+    batch: int = Field(2, ge=1, description="examples per step.")
+    grouping: Literal["length", "mixed"] = Field(
+        "length",
+        description="how examples share a step: length (fixed groups of similar length, the "
+        "least padding) or mixed (each epoch a fresh shuffle, so one episode's neighbouring, "
+        "alike decisions do not fill a batch; with --top-layers 1 padding costs nothing).",
+    )
     lr: float = Field(3e-4, gt=0, description="AdamW learning rate (linear warm-up).")
     warmup: int = Field(5, ge=0, description="warm-up steps.")
     decay_to: float | None = Field(
@@ -262,8 +267,7 @@ def _train(
     digits, ends = digit_ids(tokenizer), end_ids(tokenizer)
     params = [p for p in peft_model.parameters() if p.requires_grad]
     optimiser = torch.optim.AdamW(params, lr=config.lr, weight_decay=0.0)
-    groups = batches(train, config.batch)
-    plan = schedule(len(groups), config.steps, config.seed)
+    plan = step_batches(train, config.batch, config.steps, config.seed, config.grouping)
     checkpoint = out / "checkpoint"
     fingerprint = _fingerprint(config, train, heldout)
     step, log, before = 0, [], None
@@ -289,7 +293,7 @@ def _train(
     last = log[-1]["loss"] if log else None
     while step < config.steps:
         peft_model.train()
-        items = [train[i] for i in groups[plan[step]]]
+        items = [train[i] for i in plan[step]]
         for group in optimiser.param_groups:
             group["lr"] = learning_rate(config, step)
         loss, _, _, _ = batch_loss(stack, cache, items, config.choice_weight)

@@ -138,3 +138,25 @@ def test_a_falling_learning_rate_ties_a_checkpoint_to_its_step_count() -> None:
         falling.model_copy(update=more), train, held
     )
     assert _fingerprint(falling, train, held) != _fingerprint(constant, train, held)
+
+
+def test_mixed_batches_cover_every_example_once_an_epoch_and_mix_lengths() -> None:
+    from escagent.train.examples import step_batches
+
+    items = [Encoded([2] * n, [7, 8], 1, 3, "lvl", 1) for n in range(1, 13)]  # lengths 3..14
+    for grouping in ("length", "mixed"):
+        plan = step_batches(items, 4, 9, seed=0, grouping=grouping)  # 3 epochs of 3 batches
+        assert len(plan) == 9
+        for epoch in range(3):
+            seen = sorted(i for batch in plan[3 * epoch : 3 * epoch + 3] for i in batch)
+            assert seen == list(range(12))
+        assert plan == step_batches(items, 4, 9, seed=0, grouping=grouping)  # resumable
+    by_length = {tuple(b) for b in step_batches(items, 4, 9, 0, "length")}
+    assert by_length == {(0, 1, 2, 3), (4, 5, 6, 7), (8, 9, 10, 11)}  # always the same groups
+    mixed = step_batches(items, 4, 9, 0, "mixed")
+    assert {tuple(sorted(b)) for b in mixed} - by_length  # groups cut across lengths
+    assert mixed[:3] != mixed[3:6]  # a fresh shuffle each epoch
+    with pytest.raises(FitError, match="unknown grouping"):
+        step_batches(items, 4, 9, 0, "alphabetical")
+    with pytest.raises(ValidationError):
+        FitConfig(grouping="alphabetical")
