@@ -48,6 +48,12 @@ def fit(
         help="Start from this peft adapter's LoRA weights (another run's OUT/adapter; same "
         "--rank, --alpha, --top-layers).",
     ),
+    input_scaled: bool = typer.Option(
+        False,
+        "--input-scaled",
+        help="Slow each LoRA A column's step by its input feature's size (Gemma's few huge "
+        "residual features otherwise dominate every step).",
+    ),
     seed: int = typer.Option(0, "--seed", help="Seed (held-out levels, order, init)."),
     heldout: float = typer.Option(0.15, "--heldout", min=0.0, max=0.9, help="Levels held out."),
     eval_examples: int = typer.Option(12, "--eval-examples", min=0, help="Held-out examples."),
@@ -102,6 +108,7 @@ def fit(
             warmup=warmup,
             decay_to=decay_to,
             init_from=str(init_from) if init_from is not None else None,
+            input_scaled=input_scaled,
             seed=seed,
             heldout=heldout,
             eval_examples=eval_examples,

@@ -54,6 +54,7 @@ from .examples import (
     split_levels,
     step_batches,
 )
+from .precondition import MEASURED, ColumnScales
 from .stack import (
     Eval,
     LowerCache,
@@ -100,6 +101,12 @@ class FitConfig(BaseModel):
         description="a peft adapter folder (e.g. another run's OUT/adapter or a checkpoint's) "
         "whose LoRA weights start this run instead of peft's initialisation (same rank, alpha, "
         "layers and projections); the optimiser starts afresh.",
+    )
+    input_scaled: bool = Field(
+        False,
+        description="scale each LoRA A column's step by min(1, median feature size / its input "
+        "feature's size) (escagent.train.precondition): the few huge features of Gemma's "
+        "residual stream otherwise dominate every step.",
     )
     seed: int = 0
     heldout: float = Field(0.15, ge=0, lt=1, description="fraction of levels held out.")
@@ -291,6 +298,13 @@ def _train(
         first = evaluate(stack, cache, heldout, digits, ends, config.batch)
         before = first.model_dump() if first is not None else {}
     last = log[-1]["loss"] if log else None
+    scales = None
+    if config.input_scaled:
+        measured = list(dict.fromkeys(i for batch in plan for i in batch))[:MEASURED]
+        with peft_model.disable_adapter():
+            scales = ColumnScales.measure(
+                peft_model, lambda b: batch_loss(stack, cache, b), [train[i] for i in measured]
+            )
     while step < config.steps:
         peft_model.train()
         items = [train[i] for i in plan[step]]
@@ -298,7 +312,10 @@ def _train(
             group["lr"] = learning_rate(config, step)
         loss, _, _, _ = batch_loss(stack, cache, items, config.choice_weight)
         loss.backward()
-        optimiser.step()
+        if scales is not None:
+            scales.step(optimiser)
+        else:
+            optimiser.step()
         optimiser.zero_grad()
         step += 1
         last = float(loss.detach())

@@ -212,3 +212,33 @@ def test_the_shipped_adapter_loads_and_makes_a_valid_choice_on_lvl_1(gemma_base)
         assert 1 <= choose(tuned, tokenizer, messages, count) <= count
     finally:
         tuned.unload()
+
+
+def test_an_input_scaled_run_on_mixed_batches_resumes_where_it_stopped(
+    toy_examples, gemma_base, tmp_path
+) -> None:
+    """``--input-scaled --grouping mixed`` on the real model: the factors change the steps, and a
+    run stopped after one step and resumed measures the same factors (on the base model) and
+    ends where an uninterrupted run does."""
+    import torch
+    from safetensors.torch import load_file
+
+    model, tokenizer = gemma_base
+    scaled = CONFIG.model_copy(update={"input_scaled": True, "grouping": "mixed", "steps": 2})
+    whole = fit(toy_examples, tmp_path / "whole", scaled, model=model, tokenizer=tokenizer)
+    assert whole.config["input_scaled"] and whole.config["grouping"] == "mixed"
+    assert math.isfinite(whole.heldout_loss_after)
+    cut = tmp_path / "cut"
+    fit(toy_examples, cut, scaled.model_copy(update={"steps": 1}), model=model, tokenizer=tokenizer)
+    fit(toy_examples, cut, scaled, model=model, tokenizer=tokenizer)  # resumes at step 1
+    plain = scaled.model_copy(update={"input_scaled": False})
+    fit(toy_examples, tmp_path / "plain", plain, model=model, tokenizer=tokenizer)
+
+    def weights(run: str) -> dict[str, Any]:
+        return load_file(tmp_path / run / "adapter" / "adapter_model.safetensors")
+
+    a_whole, a_cut, a_plain = weights("whole"), weights("cut"), weights("plain")
+    for key in a_whole:
+        assert torch.allclose(a_whole[key], a_cut[key], atol=1e-6), key
+    moved = [k for k in a_whole if "lora_A" in k and not torch.equal(a_whole[k], a_plain[k])]
+    assert len(moved) == 7  # every projection's A took the scaled steps
