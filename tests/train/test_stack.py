@@ -103,6 +103,7 @@ def _with_random_lora(model: Any, top_layers: int) -> Any:
     from escagent.train.fit import ALL_PROJECTIONS
 
     layers = model.config.num_hidden_layers
+    torch.manual_seed(0)  # peft draws A from the global generator: the same A whatever ran before
     config = LoraConfig(
         r=4,
         lora_alpha=8,
