@@ -55,7 +55,7 @@ def main() -> None:
 
     from escagent.train.base_model import load_base
     from escagent.train.data import read_data
-    from escagent.train.examples import batches, schedule
+    from escagent.train.examples import step_batches
     from escagent.train.fit import FitConfig, prepare
     from escagent.train.stack import LowerCache, Stack
 
@@ -79,12 +79,11 @@ def main() -> None:
                 param.normal_(0, 0.02)
     stack = Stack(peft_model.base_model.model, config.top_layers)
     cache = LowerCache(run / "lower", stack, model.config.to_json_string())
-    groups = batches(train, config.batch)
-    plan = schedule(len(groups), args.steps, config.seed)
+    plan = step_batches(train, config.batch, args.steps, config.seed, config.grouping)
     times: dict[str, list[float]] = {"reply positions only": [], "every position": []}
     tokens = []
-    for index in plan:
-        items = [train[i] for i in groups[index]]
+    for batch in plan:
+        items = [train[i] for i in batch]
         for item in items:
             cache.get(item)  # outside the clock: both ways read the same cached outputs
         tokens.append(sum(item.length for item in items) / len(items))

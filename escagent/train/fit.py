@@ -16,7 +16,8 @@ through all 18 layers took 40-50 s on one thread):
   states are sliced first), never to the prompt, and so is the last layer, but for its keys and
   values (:meth:`Stack.top_logits`): on long prompts its feed-forward over every position was
   most of a one-layer step.
-* Examples are batched by length (little padding), and only ``max_tokens`` long prompts at most.
+* Examples are batched by length by default (little padding; ``grouping="mixed"`` shuffles them
+  across episodes instead), and only ``max_tokens`` long prompts at most.
 
 Held-out loss and choice accuracy are measured on the examples of held-out *levels* (a fraction of
 the data's levels, chosen from the seed), before training and at every checkpoint. The run writes

@@ -302,14 +302,15 @@ def evaluate(
     if not items:
         return None
     total, tokens, picks = 0.0, 0, []
+    groups = batches(items, batch)
     with torch.no_grad():
-        for group in batches(items, batch):
+        for group in groups:
             chosen = [items[i] for i in group]
             _, n, choice_logits, plain = batch_loss(stack, cache, chosen)
             total += plain * n
             tokens += n
             picks += predicted_choices(choice_logits, chosen, digits, ends)
-    ordered = [items[i] for group in batches(items, batch) for i in group]
+    ordered = [items[i] for group in groups for i in group]
     hits = [p == e.choice for p, e in zip(picks, ordered, strict=True)]
     by_condition: dict[str, list[bool]] = {}
     for hit, item in zip(hits, ordered, strict=True):
