@@ -29,6 +29,13 @@ def fit(
         help="How examples share a step: length (similar lengths, least padding) or mixed (a "
         "fresh shuffle each epoch, so one episode's alike decisions do not fill a batch).",
     ),
+    loss: str = typer.Option(
+        "reply",
+        "--loss",
+        help="Tokens that carry the loss: reply (the whole reply) or choice (the chosen "
+        "number's digits and the token ending it; several times faster per step, the "
+        "reasoning line left to the base model).",
+    ),
     rank: int = typer.Option(8, "--rank", min=1, help="LoRA rank."),
     alpha: int = typer.Option(16, "--alpha", min=1, help="LoRA alpha."),
     top_layers: int = typer.Option(4, "--top-layers", min=1, help="Top layers with LoRA."),
@@ -104,6 +111,7 @@ def fit(
             steps=steps,
             batch=batch,
             grouping=grouping,  # type: ignore[arg-type]  # checked by FitConfig
+            loss=loss,  # type: ignore[arg-type]  # checked by FitConfig
             lr=lr,
             warmup=warmup,
             decay_to=decay_to,

@@ -16,6 +16,15 @@ from typing import Any
 ADAPTER_FILES = ("adapter_config.json", "adapter_model.safetensors")
 
 
+#: How ``grouping`` and ``loss`` (:class:`~.fit.FitConfig`) read on the card.
+_GROUPING = {"length": "grouped by length", "mixed": "a fresh shuffle each epoch"}
+_LOSS = {
+    "reply": "the reply tokens only",
+    "choice": "the chosen number's tokens and the one ending it only (the reasoning line "
+    "is the base model's)",
+}
+
+
 def card_text(metrics: dict[str, Any]) -> str:
     """The model card (Markdown) of a run, from its ``metrics.json``."""
     config, data = metrics["config"], metrics.get("data", {})
@@ -48,10 +57,11 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"- LoRA r={config['rank']}, alpha={config['alpha']}, no dropout, on "
         f"{', '.join(config['targets'])} of the top {layers} of 18 decoder layers "
         f"({metrics['trainable_parameters']} trainable parameters)",
-        f"- {metrics['steps']} AdamW steps of {config['batch']} examples (grouped by length), "
+        f"- {metrics['steps']} AdamW steps of {config['batch']} examples "
+        f"({_GROUPING[config.get('grouping', 'length')]}), "
         f"lr {config['lr']} with {config['warmup']} warm-up steps{_decay(config)}, seed "
         f"{config['seed']}{_start(config)}; loss on "
-        f"the reply tokens only, the chosen number's tokens weighted "
+        f"{_LOSS[config.get('loss', 'reply')]}, the chosen number's tokens weighted "
         f"{config.get('choice_weight', 1.0)}x, examples weighted by (count of their chosen "
         f"number) ** -{config.get('balance', 0.0)}",
         f"- data conditions trained on: {', '.join(config.get('conditions') or ()) or 'all'}",

@@ -87,6 +87,14 @@ class FitConfig(BaseModel):
         "least padding) or mixed (each epoch a fresh shuffle, so one episode's neighbouring, "
         "alike decisions do not fill a batch; with --top-layers 1 padding costs nothing).",
     )
+    loss: Literal["reply", "choice"] = Field(
+        "reply",
+        description="which reply tokens carry the training loss: reply (all of them, the "
+        "reasoning line too) or choice (the chosen number's digits and the token ending it: "
+        "the vocabulary head at two or three positions per decision instead of the whole "
+        "reply, so an epoch costs several times less; the reasoning is left to the base "
+        "model). Held-out numbers are always measured on the whole reply.",
+    )
     lr: float = Field(3e-4, gt=0, description="AdamW learning rate (linear warm-up).")
     warmup: int = Field(5, ge=0, description="warm-up steps.")
     decay_to: float | None = Field(
@@ -311,7 +319,7 @@ def _train(
         items = [train[i] for i in plan[step]]
         for group in optimiser.param_groups:
             group["lr"] = learning_rate(config, step)
-        loss, _, _, _ = batch_loss(stack, cache, items, config.choice_weight)
+        loss, _, _, _ = batch_loss(stack, cache, items, config.choice_weight, config.loss)
         loss.backward()
         if scales is not None:
             scales.step(optimiser)
@@ -499,6 +507,8 @@ def _fingerprint(config: FitConfig, train: Sequence[Encoded], heldout: Sequence[
     for name in ("decay_to", "init_from"):  # unset: runs made before these settings still resume
         if settings[name] is None:
             settings.pop(name)
+    if settings["loss"] == "reply":  # the default: runs made before the setting still resume
+        settings.pop("loss")
     if config.init_from is not None:  # the starting weights, not just where they were
         settings["init_from"] = [config.init_from, _adapter_digest(config.init_from)]
     keys = [e.key() for e in train] + ["|"] + [e.key() for e in heldout]

@@ -216,13 +216,29 @@ class LowerCache:
         return hidden
 
 
+def loss_tokens(item: Encoded, loss: str = "reply") -> range:
+    """The indices of ``item.reply`` whose tokens carry the loss: ``reply`` every reply token;
+    ``choice`` the chosen number's digits and the token that ends the number (what tells 1 from
+    10-12), so a step applies the 262k-word head at two or three positions per decision instead
+    of the whole reply (the reasoning line is then not learned)."""
+    if loss == "reply":
+        return range(len(item.reply))
+    if loss == "choice":
+        return range(item.choice_at, item.choice_at + len(str(item.choice)) + 1)
+    raise FitError(f"unknown loss {loss!r}: reply or choice")
+
+
 def batch_loss(
-    stack: Stack, cache: LowerCache, items: Sequence[Encoded], choice_weight: float = 1.0
+    stack: Stack,
+    cache: LowerCache,
+    items: Sequence[Encoded],
+    choice_weight: float = 1.0,
+    loss: str = "reply",
 ) -> tuple[Any, int, Any, float]:
-    """(weighted mean reply-token loss, reply tokens, logits ``[B, 2, V]`` at the chosen
-    number's first digit and the token after it, plain mean reply-token loss) of a batch. A
-    token's weight is its example's ``weight``, times ``choice_weight`` for the chosen number's
-    tokens."""
+    """(weighted mean loss, target tokens, logits ``[B, 2, V]`` at the chosen number's first
+    digit and the token after it, plain mean loss) of a batch, over the reply tokens
+    :func:`loss_tokens` picks. A token's weight is its example's ``weight``, times
+    ``choice_weight`` for the chosen number's tokens."""
     import torch
 
     hiddens = [cache.get(item) for item in items]
@@ -230,24 +246,27 @@ def batch_loss(
     dim = hiddens[0].shape[1]
     batch = torch.zeros(len(items), width, dim)
     mask = torch.zeros(len(items), width, dtype=torch.long)
-    pairs, targets, weights, choice_rows = [], [], [], []
+    pairs: list[tuple[int, int]] = []
+    targets: list[int] = []
+    weights: list[float] = []
+    choice_rows: list[list[int]] = []
     for b, (item, hidden) in enumerate(zip(items, hiddens, strict=True)):
         batch[b, : hidden.shape[0]] = hidden
         mask[b, : hidden.shape[0]] = 1
         start = len(item.prompt) - 1  # the position predicting the first reply token
         digits = range(item.choice_at, item.choice_at + len(str(item.choice)))
-        for j, token in enumerate(item.reply):
+        for j in loss_tokens(item, loss):
+            if j == item.choice_at:  # the first digit, and what follows it (always a target)
+                choice_rows.append([len(targets), len(targets) + 1])
             pairs.append((b, start + j))
-            targets.append(token)
+            targets.append(item.reply[j])
             weights.append(item.weight * (choice_weight if j in digits else 1.0))
-        row = len(targets) - len(item.reply) + item.choice_at
-        choice_rows.append([row, row + 1])  # the first digit, and what follows it
     logits = stack.top_logits(batch, mask, torch.tensor(pairs))
     each = torch.nn.functional.cross_entropy(logits, torch.tensor(targets), reduction="none")
     w = torch.tensor(weights)
-    loss = (each * w).sum() / w.sum()
+    total = (each * w).sum() / w.sum()
     plain = float(each.detach().mean())
-    return loss, len(targets), logits[torch.tensor(choice_rows)].detach(), plain
+    return total, len(targets), logits[torch.tensor(choice_rows)].detach(), plain
 
 
 def predicted_choices(

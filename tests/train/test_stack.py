@@ -3,6 +3,7 @@ layers' cache, and a cache of a run with more adapted layers extended instead of
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -179,3 +180,43 @@ def test_a_sliding_window_layer_at_a_few_positions_equals_the_layer(gemma_base: 
         at = torch.tensor([3, config.sliding_window - 1, config.sliding_window + 5, length - 1])
         some = stack.layer_at(index, hidden[0], at)
     assert torch.allclose(some, whole[at], atol=1e-3, rtol=1e-4), (some - whole[at]).abs().max()
+
+
+def test_the_choice_loss_is_the_reply_loss_at_the_numbers_tokens_only(
+    toy: tuple[Any, Encoded, str], tmp_path: Path
+) -> None:
+    """``loss="choice"`` scores exactly the chosen number's digit and the token ending it, with
+    the same per-token losses as the whole-reply loss there, and the same choice logits."""
+    import torch
+
+    from escagent.train.examples import FitError
+    from escagent.train.stack import batch_loss, loss_tokens
+
+    model, item, config = toy
+    other = Encoded(item.prompt[:-3] + item.prompt[-2:], item.reply, 2, 2, "toy", item.choice_at)
+    stack = Stack(model, 1)
+    cache = LowerCache(tmp_path, stack, config)
+    assert list(loss_tokens(item, "choice")) == [item.choice_at, item.choice_at + 1]
+    assert list(loss_tokens(item, "reply")) == list(range(len(item.reply)))
+    with pytest.raises(FitError, match="reply or choice"):
+        loss_tokens(item, "digits")
+    ten = Encoded(item.prompt, item.reply, 10, 12, "toy", item.choice_at)
+    assert len(loss_tokens(ten, "choice")) == 3  # both digits of 10 and what ends it
+    with torch.no_grad():
+        _, n_all, rows_all, _ = batch_loss(stack, cache, [item, other], 3.0, "reply")
+        loss, n, rows, plain = batch_loss(stack, cache, [item, other], 3.0, "choice")
+        hidden = cache.get(item)[None]
+        start = len(item.prompt) - 1
+        at = torch.tensor([[0, start + j] for j in loss_tokens(item, "choice")])
+        logits = stack.top_logits(hidden, torch.ones(1, hidden.shape[1], dtype=torch.long), at)
+    targets = torch.tensor([item.reply[j] for j in loss_tokens(item, "choice")])
+    each = torch.nn.functional.cross_entropy(logits, targets, reduction="none")
+    assert n == 4 and n_all == 2 * len(item.reply)
+    assert torch.allclose(rows, rows_all, atol=1e-4)  # the same first digit and its successor
+    assert torch.allclose(rows[0], logits[:2], atol=1e-4)
+    # item's two tokens: the digit weighted 3x, the comma 1x (``other`` adds its own two)
+    with torch.no_grad():
+        weighted, _, _, alone = batch_loss(stack, cache, [item], 3.0, "choice")
+    assert alone == pytest.approx(float(each.mean()), abs=1e-4)
+    assert float(weighted) == pytest.approx(float(3 * each[0] + each[1]) / 4, abs=1e-4)
+    assert math.isfinite(float(loss)) and math.isfinite(plain)
