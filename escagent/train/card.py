@@ -60,7 +60,7 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"- {metrics['steps']} AdamW steps of {config['batch']} examples "
         f"({_GROUPING[config.get('grouping', 'length')]}), "
         f"lr {config['lr']} with {config['warmup']} warm-up steps{_decay(config)}, seed "
-        f"{config['seed']}{_start(config)}; loss on "
+        f"{config['seed']}{_start(config)}{_scaled(config)}; loss on "
         f"{_LOSS[config.get('loss', 'reply')]}, the chosen number's tokens weighted "
         f"{config.get('choice_weight', 1.0)}x, examples weighted by (count of their chosen "
         f"number) ** -{config.get('balance', 0.0)}",
@@ -117,10 +117,31 @@ def _baseline_lines(base: dict[str, float]) -> list[str]:
         f"always option 1 {base['always_1']:.2f}; always the training data's most frequent "
         f"number ({base['train_majority_number']:.0f}) {base['train_majority']:.2f}; the "
         f"held-out decisions' own most frequent number {base['heldout_majority']:.2f}; a "
-        f"uniform random choice {base['uniform_random']:.2f} (expected). Accuracy is the "
-        "number grammar-constrained greedy decoding writes, teacher forced.",
+        f"uniform random choice {base['uniform_random']:.2f} (expected){_copy(base)}. "
+        "Accuracy is the number grammar-constrained greedy decoding writes, teacher forced.",
         "",
     ]
+
+
+def _copy(base: dict[str, float]) -> str:
+    """What copying the [Safe experiment] advice scores, where the decisions carry advice."""
+    if not base.get("advice_named"):
+        return ""
+    return (
+        f"; beside them, reading only the prompt's [Safe experiment] line and copying the "
+        f"option it names (named on {base['advice_named']:.0%} of them) "
+        f"{base['follow_advice']:.2f}"
+    )
+
+
+def _scaled(config: dict[str, Any]) -> str:
+    """Whether LoRA A's steps were scaled by the input features' sizes (``--input-scaled``)."""
+    return (
+        ", each LoRA A column's step scaled by min(1, median input feature size / its "
+        "feature's size) (`--input-scaled`)"
+        if config.get("input_scaled")
+        else ""
+    )
 
 
 def ship(run: Path, to: Path) -> Path:

@@ -182,6 +182,20 @@ def test_ship_copies_the_adapter_with_a_model_card(toy_run, tmp_path: Path) -> N
         ship(tmp_path / "nothing", tmp_path / "x")
 
 
+def test_the_card_names_the_loss_the_grouping_and_the_advice_baseline(toy_run) -> None:
+    _, metrics = toy_run
+    data = metrics.model_dump(mode="json")
+    plain = card_text(data)
+    assert "grouped by length" in plain and "loss on the reply tokens only" in plain
+    assert "--input-scaled" not in plain and "[Safe experiment]" not in plain  # gold: no advice
+    data["config"].update(grouping="mixed", loss="choice", input_scaled=True)
+    data["heldout_baselines"].update(advice_named=0.5, follow_advice=0.75)
+    card = card_text(data)
+    assert "a fresh shuffle each epoch" in card and "and the one ending it only" in card
+    assert "(`--input-scaled`)" in card
+    assert "copying the option it names (named on 50% of them) 0.75" in card
+
+
 SHIPPED = Path(__file__).resolve().parents[2] / "escagent" / "data" / "adapters" / "planner"
 
 
