@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
+from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import pytest
@@ -11,6 +14,7 @@ import pytest
 from tests import reference as vendored
 
 REPO = Path(__file__).resolve().parents[1]
+BENCHMARKS = REPO / "benchmarks"
 
 
 @pytest.fixture(autouse=True)
@@ -24,6 +28,23 @@ def _no_user_memory_db(monkeypatch: pytest.MonkeyPatch) -> None:
 def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder holding the thesis' reference files, unpacked from the vendored copy."""
     return vendored.unpack(tmp_path_factory.mktemp("reference"))
+
+
+@pytest.fixture
+def load_benchmark(monkeypatch: pytest.MonkeyPatch) -> Callable[[str], ModuleType]:
+    """Loads ``benchmarks/NAME.py`` by path (the folder is no package and stays off sys.path
+    after the test); while the test runs, the scripts' own sibling imports (``cli_options``,
+    ``sweep_table``) resolve."""
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+
+    def load(name: str) -> ModuleType:
+        spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
 
 
 def load_json(path: Path) -> Any:

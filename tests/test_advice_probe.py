@@ -3,23 +3,17 @@ one they do not, and examples without a cache file are counted, not guessed."""
 
 from __future__ import annotations
 
-import importlib.util
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
 
 @pytest.fixture
-def advice_probe() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("advice_probe", BENCHMARKS / "advice_probe.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def advice_probe(load_benchmark: Callable[[str], ModuleType]) -> ModuleType:
+    return load_benchmark("advice_probe")
 
 
 @dataclass

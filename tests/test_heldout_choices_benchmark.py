@@ -4,25 +4,17 @@ tested in ``tests/train``)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
 
 @pytest.fixture
-def heldout_choices() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "heldout_choices", BENCHMARKS / "heldout_choices.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def heldout_choices(load_benchmark: Callable[[str], ModuleType]) -> ModuleType:
+    return load_benchmark("heldout_choices")
 
 
 def test_adapters_repeat_and_the_split_defaults_are_the_fits(heldout_choices) -> None:

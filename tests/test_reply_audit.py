@@ -3,25 +3,18 @@ another agent's, move for move (the README's "every reply was options 1-4" claim
 
 from __future__ import annotations
 
-import importlib.util
 import json
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
 
 @pytest.fixture
-def reply_audit(monkeypatch: pytest.MonkeyPatch) -> ModuleType:
-    monkeypatch.syspath_prepend(str(BENCHMARKS))  # it imports its sibling sweep_table
-    spec = importlib.util.spec_from_file_location("reply_audit", BENCHMARKS / "reply_audit.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def reply_audit(load_benchmark: Callable[[str], ModuleType]) -> ModuleType:
+    return load_benchmark("reply_audit")
 
 
 def _record(level: str, actions: list[int], calls: list[dict[str, Any] | None]) -> str:

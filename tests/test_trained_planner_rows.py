@@ -4,8 +4,7 @@ copy the advice), ``always-first`` answers 1; both run through the real loop at 
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from collections.abc import Callable
 from types import ModuleType
 
 import pytest
@@ -13,19 +12,10 @@ import pytest
 from escagent.agents import make_agent
 from escagent.planning.advice import advised_option
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
 
 @pytest.fixture
-def trained_planner(monkeypatch: pytest.MonkeyPatch) -> ModuleType:
-    monkeypatch.syspath_prepend(str(BENCHMARKS))  # it imports its sibling cli_options
-    spec = importlib.util.spec_from_file_location(
-        "trained_planner", BENCHMARKS / "trained_planner.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def trained_planner(load_benchmark: Callable[[str], ModuleType]) -> ModuleType:
+    return load_benchmark("trained_planner")
 
 
 def test_the_call_budget_reaches_every_closed_loop_row(trained_planner: ModuleType) -> None:
