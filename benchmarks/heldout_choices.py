@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from escagent.metrics.stats import mcnemar_paired, wilson
 
@@ -47,41 +46,23 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def _folder(adapter: str) -> str | None:
+def _folder(adapter: str) -> Path | None:
     """The peft folder of ``adapter`` (None for the base model)."""
-    from escagent.backends.adapters import shipped_adapters
+    from escagent.backends.adapters import NO_ADAPTER, peft_dir
 
-    if adapter == "none":
-        return None
-    shipped = shipped_adapters()
-    return str(shipped[adapter]) if adapter in shipped else adapter
+    return None if adapter in NO_ADAPTER else peft_dir(adapter)
 
 
-def _top_layers(folder: str | None, layers: int) -> int:
+def _top_layers(folder: Path | None, layers: int) -> int:
     """How many top layers the adapter adapts (1 for the base: the cheapest split)."""
     import json
 
+    from escagent.backends.lora_gguf import CONFIG_FILE
+
     if folder is None:
         return 1
-    config = json.loads((Path(folder) / "adapter_config.json").read_text())
+    config = json.loads((folder / CONFIG_FILE).read_text(encoding="utf-8"))
     return layers - min(config["layers_to_transform"])
-
-
-def picks(stack: Any, cache: Any, items: list[Any], tokenizer: Any) -> list[int]:
-    """The grammar-greedy, teacher-forced number of each item."""
-    import torch
-
-    from escagent.train.examples import batches, digit_ids, end_ids
-    from escagent.train.stack import batch_loss, predicted_choices
-
-    digits, ends = digit_ids(tokenizer), end_ids(tokenizer)
-    out: dict[int, int] = {}
-    with torch.no_grad():
-        for group in batches(items, 8):
-            chosen = [items[i] for i in group]
-            _, _, logits, _ = batch_loss(stack, cache, chosen)
-            out.update(zip(group, predicted_choices(logits, chosen, digits, ends), strict=True))
-    return [out[i] for i in range(len(items))]
 
 
 def main() -> None:
@@ -91,8 +72,9 @@ def main() -> None:
 
     from escagent.train.base_model import load_base
     from escagent.train.data import read_data
+    from escagent.train.examples import digit_ids, end_ids
     from escagent.train.fit import FitConfig, prepare
-    from escagent.train.stack import LowerCache, Stack, baselines
+    from escagent.train.stack import LowerCache, Stack, baselines, scored
 
     torch.set_num_threads(args.threads)
     config = FitConfig(
@@ -107,6 +89,7 @@ def main() -> None:
     _, examples = read_data(args.data)
     train, held, levels = prepare(examples, tokenizer, config)
     rates = baselines(held, train)
+    digits, ends = digit_ids(tokenizer), end_ids(tokenizer)
     n = len(held)
     print(f"{n} held-out decisions of {len(levels)} levels of {args.data}")
     print(f"| adapter | agrees with the expert | picks 1 | vs {args.adapter[0]} (McNemar) |")
@@ -114,12 +97,12 @@ def main() -> None:
     first: list[bool] | None = None
     for name in args.adapter:
         folder = _folder(name)
-        tuned = PeftModel.from_pretrained(model, folder) if folder is not None else None
+        tuned = PeftModel.from_pretrained(model, str(folder)) if folder is not None else None
         try:
             body = tuned.base_model.model if tuned is not None else model
             stack = Stack(body, _top_layers(folder, model.config.num_hidden_layers))
             cache = LowerCache(args.cache, stack, model.config.to_json_string())
-            chosen = picks(stack, cache, held, tokenizer)
+            chosen, _ = scored(stack, cache, held, digits, ends, 8)
         finally:
             if tuned is not None:
                 tuned.unload()

@@ -35,9 +35,9 @@ def test_shipped_names_resolve_and_the_split_follows_the_adapter(
     from escagent.backends.adapters import shipped_adapters
 
     assert heldout_choices._folder("none") is None
-    assert heldout_choices._folder("planner") == str(shipped_adapters()["planner"])
-    assert heldout_choices._folder(str(tmp_path)) == str(tmp_path)
-    assert heldout_choices._top_layers(None, 18) == 1
+    assert heldout_choices._folder("planner") == shipped_adapters()["planner"]
     (tmp_path / "adapter_config.json").write_text(json.dumps({"layers_to_transform": [16, 17]}))
-    assert heldout_choices._top_layers(str(tmp_path), 18) == 2
+    assert heldout_choices._folder(str(tmp_path)) == tmp_path
+    assert heldout_choices._top_layers(None, 18) == 1
+    assert heldout_choices._top_layers(tmp_path, 18) == 2
     assert heldout_choices._top_layers(heldout_choices._folder("planner"), 18) == 1

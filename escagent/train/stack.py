@@ -307,6 +307,32 @@ class Eval(BaseModel):
     accuracy_by_condition: dict[str, float] = {}
 
 
+def scored(
+    stack: Stack,
+    cache: LowerCache,
+    items: Sequence[Encoded],
+    digits: dict[str, int],
+    ends: Sequence[int],
+    batch: int,
+) -> tuple[list[int], float]:
+    """(the grammar-greedy, teacher-forced number of each of ``items``, in their order; the mean
+    reply-token loss over all of them), batched by length, without gradients."""
+    import torch
+
+    total, tokens = 0.0, 0
+    picks: dict[int, int] = {}
+    with torch.no_grad():
+        for group in batches(items, batch):
+            chosen = [items[i] for i in group]
+            _, n, choice_logits, plain = batch_loss(stack, cache, chosen)
+            total += plain * n
+            tokens += n
+            picks.update(
+                zip(group, predicted_choices(choice_logits, chosen, digits, ends), strict=True)
+            )
+    return [picks[i] for i in range(len(items))], total / tokens
+
+
 def evaluate(
     stack: Stack,
     cache: LowerCache,
@@ -316,26 +342,15 @@ def evaluate(
     batch: int,
 ) -> Eval | None:
     """The held-out numbers over ``items`` (None without items)."""
-    import torch
-
     if not items:
         return None
-    total, tokens, picks = 0.0, 0, []
-    groups = batches(items, batch)
-    with torch.no_grad():
-        for group in groups:
-            chosen = [items[i] for i in group]
-            _, n, choice_logits, plain = batch_loss(stack, cache, chosen)
-            total += plain * n
-            tokens += n
-            picks += predicted_choices(choice_logits, chosen, digits, ends)
-    ordered = [items[i] for group in groups for i in group]
-    hits = [p == e.choice for p, e in zip(picks, ordered, strict=True)]
+    picks, loss = scored(stack, cache, items, digits, ends, batch)
+    hits = [p == e.choice for p, e in zip(picks, items, strict=True)]
     by_condition: dict[str, list[bool]] = {}
-    for hit, item in zip(hits, ordered, strict=True):
+    for hit, item in zip(hits, items, strict=True):
         by_condition.setdefault(item.condition, []).append(hit)
     return Eval(
-        loss=total / tokens,
+        loss=loss,
         choice_accuracy=sum(hits) / len(hits),
         picks_one=sum(p == 1 for p in picks) / len(picks),
         accuracy_by_condition={c: sum(h) / len(h) for c, h in sorted(by_condition.items())},
