@@ -6,7 +6,8 @@ Usage: nice -n 10 .venv/bin/python benchmarks/trained_planner.py [-l lvl_1 -l lv
 
 Rows (:func:`rows`) share one budget (300 environment steps, ``--llm-calls`` planner calls,
 default 6, one choice per reply under ``--actions choices``): the trained planner (the shipped
-LoRA adapter on the embedded Gemma 3 270M, ``--backend-opt adapter=NAME``) under feedback and
+LoRA adapter on the embedded Gemma 3 270M, ``--backend-opt adapter=NAME``) under feedback (no
+world model), feedback with the level's gold rules as world model (``trained-gold``) and
 discovery, the same model single-shot with the thesis prompt, the untrained Gemma under the same
 loop, the random-choice planner, a script that always answers option 1 (``always-first``: the
 menu's top-ranked option), ``follow-advice`` (a script in the discovery loop answering the option
@@ -15,8 +16,8 @@ explorer's advice perfectly), the LLM-free explorer and the oracle. A trained pl
 like ``follow-advice`` passes on the explorer's decision, not its own. Per row: solved with a 95%
 Wilson interval, median seconds per planner decision (LLM-call latency), and McNemar's exact
 test of each row against the random-choice planner on the same (level, seed) pairs, plus the
-trained planner's single-shot vs feedback, discovery (world model) vs feedback and discovery vs
-follow-advice contrasts.
+trained planner's single-shot vs feedback, gold world model vs none, discovery (the discovered
+world model) vs feedback and discovery vs follow-advice contrasts.
 
 Every row but the random-choice planner is deterministic on a level without a random goal (the
 thesis' levels): greedy decoding, LLM-free experts. With ``--replay`` (the default) such a row
@@ -62,6 +63,7 @@ def rows(adapter: str, llm_calls: int = 6) -> dict[str, tuple[str, dict[str, Any
     return {
         "trained-feedback": ("feedback", {**loop, **trained}),
         "trained-discovery": ("discovery", {**loop, **trained, **_MEMORY}),
+        "trained-gold": ("feedback", {**loop, **trained, "nlwm": "gold"}),
         "trained-single-shot": ("single-shot", {**trained, "max_tokens": 256}),
         "gemma-feedback": ("feedback", {**loop, **base}),
         "gemma-discovery": ("discovery", {**loop, **base, **_MEMORY}),
@@ -99,6 +101,7 @@ def _built(options: dict[str, Any]) -> dict[str, Any]:
 CONTRASTS = [
     ("trained-feedback", "trained-single-shot"),
     ("trained-discovery", "trained-feedback"),
+    ("trained-gold", "trained-feedback"),
     ("trained-feedback", "gemma-feedback"),
     ("trained-feedback", "always-first"),
     ("trained-discovery", "follow-advice"),

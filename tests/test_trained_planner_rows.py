@@ -10,6 +10,8 @@ from types import ModuleType
 import pytest
 
 from escagent.agents import make_agent
+from escagent.agents.llm_common import gold_world_model
+from escagent.backends import ScriptedBackend
 from escagent.planning.advice import advised_option
 
 
@@ -39,3 +41,21 @@ def test_follow_advice_answers_the_advised_option_and_solves_lvl_1(
         named += advised is not None
         assert turn.call.parsed is not None and turn.call.parsed["choice"] == (advised or 1)
     assert named >= 1  # the advice named an option at least once, and it was the one taken
+
+
+def test_the_gold_row_gives_the_trained_planner_the_levels_rules(
+    trained_planner: ModuleType,
+) -> None:
+    table = trained_planner.rows("planner", llm_calls=9)
+    agent, options = table["trained-gold"]
+    assert agent == "feedback" and options["nlwm"] == "gold"
+    assert options["backend_options"]["adapter"] == "planner" and options["llm_calls"] == 9
+    assert "nlwm" not in table["trained-feedback"][1]  # its contrast: the same loop, no rules
+    assert ("trained-gold", "trained-feedback") in trained_planner.CONTRASTS
+    scripted = {**options, "backend": ScriptedBackend([{"choice": 1, "reasoning": "r"}] * 9)}
+    record = make_agent(agent, **scripted).run("lvl_1", seed=0)
+    first = record.turns[0].call
+    assert first is not None
+    prompt = first.messages[-1]["content"]
+    world = prompt.split("[World model]")[1].split("[State]")[0]
+    assert gold_world_model("lvl_1") in world
