@@ -500,6 +500,8 @@ class TrainExample(BaseModel):
     turn: int
     choice: int
     options: int
+    #: The option that ran instead of the expert's (``train data --noise``); None: the expert's.
+    ran: int | None = None
 
 
 class TrainManifest(BaseModel):
@@ -514,6 +516,8 @@ class TrainManifest(BaseModel):
     conditions: dict[str, str]  # condition -> expert
     histories: list[int]
     levels: list[TrainLevel]
+    #: Probability that a turn ran a random other option instead of the expert's (DART-style).
+    noise: float = 0.0
     episodes: int = 0
     kept_episodes: int = 0
     dropped: dict[str, int] = Field(default_factory=dict)

@@ -52,6 +52,15 @@ def data(
     histories: str = typer.Option("1,2,3", "--histories", help="History lengths, used in turn."),
     llm_calls: int = typer.Option(60, "--llm-calls", min=1, help="Decisions per episode at most."),
     env_steps: int = typer.Option(600, "--max-steps", min=1, help="Steps per episode at most."),
+    noise: float = typer.Option(
+        0.0,
+        "--noise",
+        min=0.0,
+        max=0.99,
+        help="Probability that a turn runs a random other menu option instead of the expert's "
+        "(the expert's pick is still the recorded reply), so the data shows the expert "
+        "recovering from departures like a learner's own; e.g. 0.2.",
+    ),
     force: bool = typer.Option(False, "--force", help="Replace an existing --out file."),
 ) -> None:
     """Run the experts through the closed loop on generated training levels and write each
@@ -87,6 +96,7 @@ def data(
                 histories=history_list,
                 llm_calls=llm_calls,
                 env_steps=env_steps,
+                noise=noise,
                 command=shlex.join(["escagent", *sys.argv[1:]]),
                 progress=lambda done, total: bar.update(task, completed=done, total=total),
             )

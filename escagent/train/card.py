@@ -25,6 +25,17 @@ _LOSS = {
 }
 
 
+def _noise(data: dict[str, Any]) -> list[str]:
+    """The data's noise injection (``train data --noise``), when it had any."""
+    if not data.get("noise"):
+        return []
+    return [
+        f"- noise injection: each turn ran a random other option with probability "
+        f"{data['noise']} ({data.get('noised_turns', '?')} of the kept decisions), the "
+        "expert's own pick recorded as the reply"
+    ]
+
+
 def card_text(metrics: dict[str, Any]) -> str:
     """The model card (Markdown) of a run, from its ``metrics.json``."""
     config, data = metrics["config"], metrics.get("data", {})
@@ -48,6 +59,7 @@ def card_text(metrics: dict[str, Any]) -> str:
         f"(dropped: {json.dumps(data.get('dropped', {}))}), {data.get('examples', '?')} "
         "decisions",
         f"- decisions per condition: {json.dumps(data.get('examples_per_condition', {}))}",
+        *_noise(data),
         "- never trained on: the thesis' 28 layouts, any level of the shipped test sets "
         "(`levels/generated/test-*`; checked by layout signature before the episodes ran), and "
         f"the held-out levels below; prompts longer than {config['max_tokens']} tokens left out",

@@ -8,7 +8,9 @@ level's gold rules, or the discovery agent's own verified memory), with the hist
 in turn from ``histories``, by the condition's expert through the real loop
 (:mod:`escagent.train.teacher`). An episode's decisions are kept only if it reached the goal and
 its expert's reliance held (:meth:`~escagent.train.experts.Expert.trusted`); the rest are counted
-by reason in the manifest.
+by reason in the manifest. With ``noise`` some turns run a random other option while the
+expert's pick is recorded (DART-style: the data then holds the expert's way back from
+departures like a learner's own, whose answer the prompt's history shows).
 
 The file is JSONL: the first line is the :class:`~escagent.types.TrainManifest` (the command,
 the generator settings and seed, the levels with their signatures and text, the package version,
@@ -18,6 +20,7 @@ the counts), every further line a :class:`~escagent.types.TrainExample`.
 from __future__ import annotations
 
 import os
+import random
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -155,9 +158,17 @@ def episodes(
 
 
 def play(
-    level: Level, condition: str, history: int, seed: int, llm_calls: int, env_steps: int
+    level: Level,
+    condition: str,
+    history: int,
+    seed: int,
+    llm_calls: int,
+    env_steps: int,
+    noise: float = 0.0,
 ) -> tuple[list[TrainExample], str]:
-    """One expert episode: its examples, or none and the reason it was dropped."""
+    """One expert episode: its examples, or none and the reason it was dropped; ``noise``:
+    the probability that a turn runs a random other option (:class:`TeacherBackend`), drawn
+    from the episode's seed."""
     from escagent.levels.generate import signature
 
     _, cond = parse_condition(condition)
@@ -166,7 +177,7 @@ def play(
         cond.agent,
         cond.nlwm,
         slot,
-        TeacherBackend(slot),
+        TeacherBackend(slot, noise, random.Random(seed)),
         history=history,
         llm_calls=llm_calls,
         env_steps=env_steps,
@@ -193,6 +204,7 @@ def play(
             turn=turn,
             choice=d.choice,
             options=d.options,
+            ran=d.ran,
         )
         for turn, d in enumerate(slot.decisions)
     ], ""
@@ -208,14 +220,18 @@ def collect(
     histories: Sequence[int] = (1, 2, 3),
     llm_calls: int = 60,
     env_steps: int = 600,
+    noise: float = 0.0,
     command: str = "",
     progress: Callable[[int, int], None] | None = None,
 ) -> tuple[TrainManifest, list[TrainExample]]:
-    """Generate the training levels, play every episode, keep the trusted successes."""
+    """Generate the training levels, play every episode, keep the trusted successes
+    (``noise``: see :func:`play`)."""
     from escagent import __version__
 
     if not histories or min(histories) < 1:
         raise DataError("histories must be positive turn counts, e.g. 1,2,3")
+    if not 0.0 <= noise < 1.0:
+        raise DataError(f"noise {noise}: a probability from 0 up to (not including) 1, e.g. 0.2")
     for text in conditions:
         parse_condition(text)
     levels = training_levels(mixes, sizes, per_mix, seed)
@@ -237,11 +253,12 @@ def collect(
         conditions={c: parse_condition(c)[1].expert for c in conditions},
         histories=list(histories),
         levels=level_records(levels),
+        noise=noise,
     )
     examples: list[TrainExample] = []
     dropped: Counter[str] = Counter()
     for done, (level, condition, history, ep_seed) in enumerate(plan, 1):
-        kept, why = play(level, condition, history, ep_seed, llm_calls, env_steps)
+        kept, why = play(level, condition, history, ep_seed, llm_calls, env_steps, noise)
         if why:
             dropped[why.split(":")[0]] += 1
         else:
@@ -303,6 +320,11 @@ def summary(manifest: TrainManifest, examples: Sequence[TrainExample]) -> dict[s
         "dropped": manifest.dropped,
         "examples": len(examples),
         "examples_per_condition": dict(sorted(per.items())),
+        **(
+            {"noise": manifest.noise, "noised_turns": sum(e.ran is not None for e in examples)}
+            if manifest.noise
+            else {}
+        ),
     }
 
 

@@ -61,6 +61,11 @@ class Expert(Protocol):
         """See an executed step's events (after the step)."""
         ...
 
+    def overridden(self) -> None:
+        """Another option ran instead of its last pick (noise injection, or a learner that
+        chose otherwise): forget what choosing it assumed would run."""
+        ...
+
     def relied_on(self) -> list[str]:
         """The rules the expert's choices relied on (for the record)."""
         ...
@@ -87,6 +92,8 @@ class ExplorerExpert:
         self._ran: tuple[Situation, Belief, Move] | None = None
         #: The plan being followed: the rules it was made with, the plan, its states.
         self._plan: tuple[frozenset[Any], Found, list[Belief]] | None = None
+        #: The test the last pick marked tried (undone when another option ran instead).
+        self._assumed: Any = None
 
     def choose(self, env: EscGridEnv, menu: Menu) -> Pick | None:
         snap = percept(env)
@@ -96,6 +103,7 @@ class ExplorerExpert:
             key, before, move = self._ran
             self._ran = None
             self.order.showed_nothing(model, key, before, move, belief)
+        self._assumed = None
         found, i = self._resume(model, belief)
         if found is None:
             return None
@@ -107,6 +115,8 @@ class ExplorerExpert:
         if exact and i == len(found.moves) - 1:
             self._plan = None  # its last interaction runs now: replan from what it shows
             if found.key is not None and not found.goal:
+                if found.key not in self.order.tried:
+                    self._assumed = found.key
                 self.order.tried.add(found.key)  # the test itself runs now
                 self._ran = (found.key, belief, move)
         if found.goal:
@@ -142,6 +152,11 @@ class ExplorerExpert:
             if change.new == "retracted":
                 self.retracted.append(change.rule)
         self._before = percept(self.env)
+
+    def overridden(self) -> None:
+        if self._assumed is not None:  # the test it picked did not run: still wanted
+            self.order.tried.discard(self._assumed)
+        self._assumed, self._ran = None, None
 
     def relied_on(self) -> list[str]:
         return [rule.text for rule in self.mem.world_model_rules()]
@@ -191,6 +206,9 @@ class OracleExpert:
 
     def observe(self, step: int, events: list[Event]) -> None:
         """The oracle needs no observations: it knows the level."""
+
+    def overridden(self) -> None:
+        """The oracle keeps no plan: each turn is scored afresh from the state."""
 
     def relied_on(self) -> list[str]:
         from escagent.memory.gold import gold_rules

@@ -12,6 +12,7 @@ llama.cpp's grammar writes them (:func:`reply_text`).
 from __future__ import annotations
 
 import json
+import random
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -45,12 +46,14 @@ def reply_text(choice: int, reasoning: str) -> str:
 
 @dataclass
 class Recorded:
-    """One decision: the exact messages, the reply text, and what it chose from how many."""
+    """One decision: the exact messages, the reply text, and what it chose from how many
+    (``ran``: the option that ran instead of the expert's, when noise replaced it)."""
 
     messages: list[ChatMessage]
     reply: str
     choice: int
     options: int
+    ran: int | None = None
 
 
 @dataclass
@@ -139,15 +142,31 @@ def condition_agent(
     return made
 
 
+#: The reasoning of a reply that noise sent in place of the expert's (never a training reply:
+#: the decision is recorded with the expert's).
+NOISE_REASONING = "A random other option (exploration noise)."
+
+
 class TeacherBackend(Backend):
-    """Replies with the slot's expert's choice and records every decision."""
+    """Replies with the slot's expert's choice and records every decision.
+
+    With ``noise`` > 0 each turn, with that probability, runs a uniformly drawn other option of
+    the menu instead (``rng`` draws; DART-style noise injection) while the decision is still
+    recorded with the expert's reply: the episode then visits what follows a departure (the
+    history shows an answer that is not the expert's) and the data holds the expert's way back
+    from it, which is what a learner needs after its own mistakes.
+    """
 
     name = "expert"
     bound_schemas = True
 
-    def __init__(self, slot: Slot) -> None:
+    def __init__(self, slot: Slot, noise: float = 0.0, rng: random.Random | None = None) -> None:
+        if not 0.0 <= noise < 1.0:
+            raise ValueError(f"noise is a probability below 1, got {noise}")
         self.slot = slot
         self.model = "expert"
+        self.noise = noise
+        self.rng = rng or random.Random(0)
 
     def _generate(
         self, messages: list[ChatMessage], json_schema: dict[str, Any] | None, options: CallOptions
@@ -158,8 +177,14 @@ class TeacherBackend(Backend):
         pick = slot.expert.choose(slot.env, slot.offer.menu)
         if pick is None:
             raise ExpertStuck(f"the {slot.expert.name} has no option on this menu")
+        count = len(slot.offer.menu)
         text = reply_text(pick.number, pick.reasoning)
-        slot.decisions.append(Recorded(list(messages), text, pick.number, len(slot.offer.menu)))
+        decision = Recorded(list(messages), text, pick.number, count)
+        slot.decisions.append(decision)
+        if self.noise and count > 1 and self.rng.random() < self.noise:
+            decision.ran = self.rng.choice([n for n in range(1, count + 1) if n != pick.number])
+            slot.expert.overridden()
+            text = reply_text(decision.ran, NOISE_REASONING)
         prompt = "".join(m.content for m in messages)
         return Generation(text, estimate_tokens(prompt), estimate_tokens(text))
 
@@ -210,7 +235,10 @@ class LearnerBackend(Backend):
             else None
         )
         gen = self.learner._generate(messages, json_schema, options)
-        self.labelled.append(Labelled(list(messages), gen.text, _number(gen.text), count, label))
+        number = _number(gen.text)
+        if pick is not None and number != pick.number:
+            slot.expert.overridden()  # the learner's option runs (or none), not the expert's
+        self.labelled.append(Labelled(list(messages), gen.text, number, count, label))
         return gen
 
     def _identity(self) -> dict[str, Any]:

@@ -174,6 +174,9 @@ def test_the_cli_writes_data(tmp_path: Path) -> None:
     assert json.loads(result.output[result.output.index("{") :])["examples"] == len(examples)
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "--force" in again.output
+    noisy = CliRunner().invoke(app, [*args, "--per-mix", "1", "--noise", "0.3", "--force"])
+    assert noisy.exit_code == 0, noisy.output
+    assert read_data(out)[0].noise == 0.3 and '"noise": 0.3' in noisy.output
 
 
 def test_option_for_finds_the_goal_option() -> None:
@@ -195,3 +198,36 @@ def test_option_for_finds_the_goal_option() -> None:
     move = Move(goal[1] * w + goal[0], 0, goal[1] * w + goal[0] - 1)
     number = option_for(menu, snap, move)
     assert number is not None and menu.options[number - 1].kind == "goal"
+
+
+def test_noise_runs_other_options_and_records_the_experts() -> None:
+    """With ``noise`` some turns run a random other option; each example still carries the
+    expert's reply, and replaying what ran reproduces every prompt (the history shows the
+    option that ran); the same seed gives the same data."""
+    from escagent.agents import make_agent
+    from escagent.train.teacher import NOISE_REASONING
+
+    level = training_levels(["key_keydoor"], ["8x8"], 1, 7)[0]
+    examples, why = play(level, "discovered", 2, 3, llm_calls=60, env_steps=600, noise=0.4)
+    assert examples and why == "", why
+    noised = [e for e in examples if e.ran is not None]
+    assert noised and len(noised) < len(examples)
+    for e in noised:
+        assert e.ran != e.choice and 1 <= e.ran <= e.options
+        assert json.loads(e.reply)["choice"] == e.choice  # the label is the expert's
+    ran = [reply_text(e.ran, NOISE_REASONING) if e.ran else e.reply for e in examples]
+    backend = ScriptedBackend(ran)
+    agent = make_agent(
+        "discovery", actions="choices", chunk=1, history=2, backend=backend, llm_calls=60,
+        env_steps=600, retries=0, timeout_s=None, memory_db=":memory:",
+    )  # fmt: skip
+    assert agent.run(level, seed=3).completed
+    assert [[m.model_dump() for m in c.messages] for c in backend.calls] == [
+        e.messages for e in examples
+    ]
+    after = examples[examples.index(noised[0]) + 1].messages[-1]["content"]
+    assert f"you asked for [{noised[0].ran}) " in after
+    again, _ = play(level, "discovered", 2, 3, llm_calls=60, env_steps=600, noise=0.4)
+    assert again == examples
+    with pytest.raises(DataError, match="noise"):
+        collect(mixes=("false_wall",), sizes=("8x8",), per_mix=1, noise=1.0)

@@ -51,3 +51,48 @@ def test_the_expert_episode_is_kept_as_data() -> None:
     examples, reason = play(EDGE_CRATE, "discovered", 2, 0, 60, 200)
     assert examples, reason
     assert examples[0].reply == '{"choice": 1, "reasoning": "Test next: walk orange floor."}'
+
+
+class _FirstTurnNoise:
+    """A noise source that replaces the first turn's pick by the menu's last option only."""
+
+    def __init__(self) -> None:
+        self.draws = 0
+
+    def random(self) -> float:
+        self.draws += 1
+        return 0.0 if self.draws == 1 else 0.999
+
+    def choice(self, numbers: list[int]) -> int:
+        return numbers[-1]
+
+
+def test_a_pick_another_option_replaced_leaves_its_test_wanted() -> None:
+    """The first pick is the walk into the crate; noise runs another option instead, so that
+    test never ran and the expert asks it again next turn (it is not marked tried)."""
+    slot = Slot(EXPERTS["explorer"])
+    teacher = TeacherBackend(slot, 0.5, _FirstTurnNoise())  # type: ignore[arg-type]
+    agent = condition_agent(
+        "discovery", None, slot, teacher, history=2, llm_calls=60, env_steps=200
+    )
+    assert agent.run(EDGE_CRATE, seed=0).completed
+    first, second = slot.decisions[:2]
+    assert first.ran is not None and first.ran != first.choice and second.ran is None
+    assert '"Test next: walk orange floor."' in first.reply
+    assert '"Test next: walk orange floor."' in second.reply
+
+
+def test_a_learner_choosing_otherwise_leaves_the_experts_test_wanted() -> None:
+    """The same in an expert-iteration episode: the learner answers another option on the
+    first turn, and the expert's label of the second turn is still the untried walk."""
+    from escagent.backends import ScriptedBackend
+    from escagent.train.teacher import LearnerBackend
+
+    slot = Slot(EXPERTS["explorer"])
+    learner = LearnerBackend(slot, ScriptedBackend([{"choice": 8, "reasoning": "mine"}] * 2))
+    agent = condition_agent("discovery", None, slot, learner, history=2, llm_calls=2, env_steps=200)
+    agent.run(EDGE_CRATE, seed=0)
+    labels = [d.expert for d in learner.labelled]
+    assert [d.choice for d in learner.labelled] == [8, 8]
+    assert all(label is not None for label in labels)
+    assert all('"Test next: walk orange floor' in label.reply for label in labels if label)

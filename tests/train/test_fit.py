@@ -194,6 +194,9 @@ def test_the_card_names_the_loss_the_grouping_and_the_advice_baseline(toy_run) -
     assert "a fresh shuffle each epoch" in card and "and the one ending it only" in card
     assert "(`--input-scaled`)" in card
     assert "copying the option it names (named on 50% of them) 0.75" in card
+    assert "noise injection" not in card
+    data["data"].update(noise=0.2, noised_turns=31)
+    assert "with probability 0.2 (31 of the kept decisions)" in card_text(data)
 
 
 SHIPPED = Path(__file__).resolve().parents[2] / "escagent" / "data" / "adapters" / "planner"
