@@ -23,8 +23,9 @@ Every row but the random-choice planner is deterministic on a level without a ra
 thesis' levels): greedy decoding, LLM-free experts. With ``--replay`` (the default) such a row
 runs the first two seeds of each level and, when the two episodes took the same actions, counts
 that outcome for the level's remaining seeds instead of playing them again (printed as
-"replayed"); when they differ, every seed is played. Pairs with the random-choice planner stay
-per seed.
+"replayed"); when they differ, every seed is played. ``--played 1`` replays the first seed's
+outcome without that check, for rows already seen to repeat (half the cost of long episodes).
+Pairs with the random-choice planner stay per seed.
 """
 
 from __future__ import annotations
@@ -135,6 +136,12 @@ def main() -> None:
         "--no-replay", dest="replay", action="store_false",
         help="play every seed of deterministic rows too",
     )  # fmt: skip
+    parser.add_argument(
+        "--played", type=int, choices=(1, 2), default=2,
+        help="seeds a deterministic row plays per level before its outcome is replayed: 2 "
+        "(the second checks that the first repeats) or 1 (no check: for rows already seen "
+        "to repeat, at half the cost)",
+    )  # fmt: skip
     args = parse(parser)
     table = rows(args.adapter, args.llm_calls)
     chosen = [r for r in args.rows.split(",") if r] or list(table)
@@ -152,7 +159,7 @@ def main() -> None:
         for n, seed in enumerate(seeds):
             for label in chosen:
                 same = first.get(label)
-                if args.replay and label != FLOOR and n >= 2 and same is not None:
+                if args.replay and label != FLOOR and n >= args.played and same is not None:
                     outcomes[label][(level, seed)] = same[1]
                     replayed[label] += 1
                     continue

@@ -4,7 +4,10 @@ copy the advice), ``always-first`` answers 1; both run through the real loop at 
 
 from __future__ import annotations
 
+import json
+import sys
 from collections.abc import Callable
+from pathlib import Path
 from types import ModuleType
 
 import pytest
@@ -59,3 +62,21 @@ def test_the_gold_row_gives_the_trained_planner_the_levels_rules(
     prompt = first.messages[-1]["content"]
     world = prompt.split("[World model]")[1].split("[State]")[0]
     assert gold_world_model("lvl_1") in world
+
+
+@pytest.mark.parametrize(("played", "replayed"), [(2, 1), (1, 2)])
+def test_a_deterministic_row_plays_the_first_seeds_and_replays_the_rest(
+    trained_planner: ModuleType,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    played: int,
+    replayed: int,
+) -> None:
+    out, records = tmp_path / "summary.json", tmp_path / "records.jsonl"
+    argv = ["trained_planner.py", "-l", "lvl_1", "--seeds", "3", "--rows", "always-first"]
+    argv += ["--played", str(played), "--out", str(out), "--records", str(records)]
+    monkeypatch.setattr(sys, "argv", argv)
+    trained_planner.main()
+    row = json.loads(out.read_text())["rows"]["always-first"]
+    assert (row["episodes"], row["solved"], row["replayed"]) == (3, 3, replayed)
+    assert len(records.read_text().splitlines()) == 3 - replayed  # the episodes played
