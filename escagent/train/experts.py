@@ -93,7 +93,7 @@ class ExplorerExpert:
         #: The plan being followed: the rules it was made with, the plan, its states.
         self._plan: tuple[frozenset[Any], Found, list[Belief]] | None = None
         #: The test the last pick marked tried (undone when another option ran instead).
-        self._assumed: Any = None
+        self._assumed: Situation | None = None
 
     def choose(self, env: EscGridEnv, menu: Menu) -> Pick | None:
         snap = percept(env)
